@@ -1,0 +1,5 @@
+//! Elastic bonds between consecutive spheres of a staple (bonded-particle model).
+
+pub mod rotational;
+
+pub use rotational::{Bond, BondForce, BondKinematics, BondStiffness};

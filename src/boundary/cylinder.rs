@@ -1,0 +1,70 @@
+//! An infinite cylinder boundary (a rod); spheres are kept outside it.
+
+use super::BoundaryContact;
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+/// Cylinder of `radius` around the line through `point` along unit `axis`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Cylinder {
+    /// A point on the axis, m.
+    pub point: Vector3<f64>,
+    /// Unit axis direction.
+    pub axis: Vector3<f64>,
+    /// Rod radius, m.
+    pub radius: f64,
+}
+
+impl Cylinder {
+    /// A vertical rod (axis along z) through (x, y) with the given radius.
+    pub fn vertical(x: f64, y: f64, radius: f64) -> Self {
+        Self {
+            point: Vector3::new(x, y, 0.0),
+            axis: Vector3::z(),
+            radius,
+        }
+    }
+
+    fn radial(&self, x: &Vector3<f64>) -> Vector3<f64> {
+        let d = x - self.point;
+        d - d.dot(&self.axis) * self.axis
+    }
+
+    /// Distance of `x` from the rod's surface (negative inside), m.
+    pub fn distance(&self, x: &Vector3<f64>) -> f64 {
+        self.radial(x).norm() - self.radius
+    }
+
+    /// Contact with a sphere of radius `r` centred at `x`.
+    #[inline]
+    pub fn contact(&self, x: &Vector3<f64>, r: f64) -> Option<BoundaryContact> {
+        let radial = self.radial(x);
+        let dist2 = radial.norm_squared();
+        let reach = self.radius + r;
+        if dist2 >= reach * reach {
+            return None;
+        }
+        let dist = dist2.sqrt();
+        if dist == 0.0 {
+            return None; // centre on the axis: no defined normal; cannot happen from outside
+        }
+        Some(BoundaryContact {
+            overlap: reach - dist,
+            normal: radial / dist,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rod_contact_points_outwards() {
+        let c = Cylinder::vertical(0.0, 0.0, 1e-3);
+        let hit = c.contact(&Vector3::new(1.1e-3, 0.0, 5.0), 0.2e-3).unwrap();
+        assert!((hit.overlap - 0.1e-3).abs() < 1e-15);
+        assert_eq!(hit.normal, Vector3::x());
+        assert!(c.contact(&Vector3::new(0.0, 1.3e-3, 0.0), 0.2e-3).is_none());
+    }
+}

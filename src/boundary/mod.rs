@@ -1,0 +1,85 @@
+//! Boundaries: box planes and vertical rods with prescribed motion.
+//!
+//! A boundary only answers "overlap, normal and surface velocity at this sphere"; the same
+//! [`crate::contact::ContactLaw`] as between spheres turns that into a force (walls of infinite mass
+//! and radius). Each boundary accumulates the total force it receives from the spheres.
+
+pub mod cylinder;
+pub mod motion;
+pub mod plane;
+
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+pub use cylinder::Cylinder;
+pub use motion::Motion;
+pub use plane::Plane;
+
+/// The geometric shape of a boundary.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Shape {
+    /// An infinite plane; spheres live on the side its normal points to.
+    Plane(Plane),
+    /// An infinite cylinder (rod); spheres live outside it.
+    Cylinder(Cylinder),
+}
+
+/// Where a sphere touches a boundary.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BoundaryContact {
+    /// Overlap δ, m (positive in contact).
+    pub overlap: f64,
+    /// Unit normal pointing from the boundary into the sphere.
+    pub normal: Vector3<f64>,
+}
+
+/// One boundary: a shape, its motion and whether it currently exists.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Boundary {
+    /// Name used in records (e.g. `bottom`, `rod_left_3`).
+    pub name: String,
+    /// Shape at the motion's zero offset.
+    pub shape: Shape,
+    /// Prescribed motion.
+    pub motion: Motion,
+    /// A removed boundary (e.g. side walls before the pull) exerts no force.
+    pub active: bool,
+}
+
+impl Boundary {
+    /// A new active boundary.
+    pub fn new(name: impl Into<String>, shape: Shape, motion: Motion) -> Self {
+        Self {
+            name: name.into(),
+            shape,
+            motion,
+            active: true,
+        }
+    }
+
+    /// Contact with a sphere of radius `r` at `x` at time `t` (s), if they overlap.
+    #[inline]
+    pub fn contact(&self, t: f64, x: &Vector3<f64>, r: f64) -> Option<BoundaryContact> {
+        let offset = self.motion.offset(t);
+        match &self.shape {
+            Shape::Plane(p) => p.contact(&(x - offset), r),
+            Shape::Cylinder(c) => c.contact(&(x - offset), r),
+        }
+    }
+
+    /// Signed clearance of a sphere from the surface at time t (negative when overlapping), m.
+    pub fn clearance(&self, t: f64, x: &Vector3<f64>, r: f64) -> f64 {
+        let offset = self.motion.offset(t);
+        match &self.shape {
+            Shape::Plane(p) => p.distance(&(x - offset)) - r,
+            Shape::Cylinder(c) => c.distance(&(x - offset)) - r,
+        }
+    }
+
+    /// Velocity of the boundary's surface at time `t`, m/s (rigid translation).
+    #[inline]
+    pub fn velocity(&self, t: f64) -> Vector3<f64> {
+        self.motion.velocity(t)
+    }
+}

@@ -1,0 +1,194 @@
+//! Model parameters (what a user sets) and the resolved model (what the force laws use).
+
+use crate::bond::BondStiffness;
+use crate::contact::{ContactLaw, ContactMaterial};
+use crate::geometry::StapleGeometry;
+use crate::units;
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+/// User-level physical parameters, SI units. Defaults are the paper's (section III).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ModelParams {
+    /// Wire density, kg/m³ (steel, 7850).
+    pub density: f64,
+    /// Dimensionless stiffness E·l²/(m·g) that fixes E (paper: 1e8).
+    pub stiffness_ratio: f64,
+    /// Gravitational acceleration magnitude, m/s² (9.81, along −z).
+    pub gravity: f64,
+    /// Poisson ratio ν (paper: 0.3).
+    pub poisson_ratio: f64,
+    /// Coulomb friction μ of every contact (paper: 0.3).
+    pub friction: f64,
+    /// Normal restitution e of every contact (not in the paper; 0.5 chosen here).
+    pub restitution: f64,
+    /// Tangential damping as a multiple of the normal damping coefficient (1).
+    pub tangential_damping_ratio: f64,
+    /// Bond damping as a fraction of the critical damping of a two-sphere mode (0.1).
+    pub bond_damping_ratio: f64,
+}
+
+impl Default for ModelParams {
+    fn default() -> Self {
+        Self {
+            density: units::STEEL_DENSITY,
+            stiffness_ratio: units::PAPER_STIFFNESS_RATIO,
+            gravity: units::STANDARD_GRAVITY,
+            poisson_ratio: units::STEEL_POISSON_RATIO,
+            friction: units::PAPER_FRICTION,
+            restitution: 0.5,
+            tangential_damping_ratio: 1.0,
+            bond_damping_ratio: 0.1,
+        }
+    }
+}
+
+/// An out-of-range model parameter.
+#[derive(Debug, thiserror::Error, PartialEq)]
+#[error("model parameter `{field}` = {value} is out of range: {allowed}")]
+pub struct ModelError {
+    /// Parameter name as in the input file.
+    pub field: &'static str,
+    /// The value given.
+    pub value: f64,
+    /// The allowed range, in words.
+    pub allowed: &'static str,
+}
+
+impl ModelParams {
+    /// Checks every field's range.
+    pub fn validate(&self) -> Result<(), ModelError> {
+        let checks: [(&'static str, f64, bool, &'static str); 8] = [
+            ("density", self.density, self.density > 0.0, "> 0 kg/m³"),
+            (
+                "stiffness_ratio",
+                self.stiffness_ratio,
+                self.stiffness_ratio > 0.0,
+                "> 0",
+            ),
+            ("gravity", self.gravity, self.gravity >= 0.0, ">= 0 m/s²"),
+            (
+                "poisson_ratio",
+                self.poisson_ratio,
+                self.poisson_ratio > -1.0 && self.poisson_ratio < 0.5,
+                "(-1, 0.5)",
+            ),
+            ("friction", self.friction, self.friction >= 0.0, ">= 0"),
+            (
+                "restitution",
+                self.restitution,
+                self.restitution > 0.0 && self.restitution <= 1.0,
+                "(0, 1]",
+            ),
+            (
+                "tangential_damping_ratio",
+                self.tangential_damping_ratio,
+                self.tangential_damping_ratio >= 0.0,
+                ">= 0",
+            ),
+            (
+                "bond_damping_ratio",
+                self.bond_damping_ratio,
+                self.bond_damping_ratio >= 0.0,
+                ">= 0",
+            ),
+        ];
+        for (field, value, ok, allowed) in checks {
+            if !(value.is_finite() && ok) {
+                return Err(ModelError {
+                    field,
+                    value,
+                    allowed,
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The resolved model shared by every force evaluation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Model {
+    /// The parameters it was resolved from.
+    pub params: ModelParams,
+    /// Reference staple geometry that fixes the mass scale m in E·l²/(m·g).
+    pub reference_staple: StapleGeometry,
+    /// Young's modulus E, Pa.
+    pub youngs_modulus: f64,
+    /// Shear modulus G, Pa.
+    pub shear_modulus: f64,
+    /// Gravity vector, m/s².
+    pub gravity: Vector3<f64>,
+    /// Contact material of staples, walls and rods.
+    pub material: ContactMaterial,
+    /// Contact law with its solved damping coefficient.
+    pub contact_law: ContactLaw,
+}
+
+impl Model {
+    /// Resolves `params` for staples shaped like `reference` (E from the scaling ratio).
+    pub fn new(params: ModelParams, reference: StapleGeometry) -> Result<Self, ModelError> {
+        params.validate()?;
+        let mass = reference.wire_mass(params.density);
+        let youngs_modulus = units::scaled_youngs_modulus(
+            params.stiffness_ratio,
+            mass,
+            units::STANDARD_GRAVITY,
+            reference.crown_length,
+        );
+        let material = ContactMaterial {
+            youngs_modulus,
+            poisson_ratio: params.poisson_ratio,
+            friction: params.friction,
+            restitution: params.restitution,
+            tangential_damping_ratio: params.tangential_damping_ratio,
+            tangential_stiffness: None,
+        };
+        Ok(Self {
+            params,
+            reference_staple: reference,
+            youngs_modulus,
+            shear_modulus: units::shear_modulus(youngs_modulus, params.poisson_ratio),
+            gravity: Vector3::new(0.0, 0.0, -params.gravity),
+            material,
+            contact_law: ContactLaw::new(&material),
+        })
+    }
+
+    /// The paper's model for the default staple.
+    pub fn paper() -> Self {
+        Self::new(ModelParams::default(), StapleGeometry::default()).expect("defaults are valid")
+    }
+
+    /// Bond springs for a wire of diameter `d` with spheres `s` apart (m).
+    pub fn bond_stiffness(&self, d: f64, s: f64) -> BondStiffness {
+        BondStiffness::for_wire(self.youngs_modulus, self.shear_modulus, d, s)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_modulus_is_about_0_19_gpa() {
+        let m = Model::paper();
+        // m = 7850·π(0.45e-3)²/4·23.83e-3 ≈ 2.98e-5 kg → E = 1e8·m·g/l² ≈ 1.94e8 Pa.
+        assert!(
+            (m.youngs_modulus / 1.94e8 - 1.0).abs() < 0.01,
+            "{}",
+            m.youngs_modulus
+        );
+    }
+
+    #[test]
+    fn out_of_range_parameter_is_named() {
+        let p = ModelParams {
+            restitution: 1.5,
+            ..Default::default()
+        };
+        let e = Model::new(p, StapleGeometry::default()).unwrap_err();
+        assert_eq!(e.field, "restitution");
+    }
+}

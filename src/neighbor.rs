@@ -1,0 +1,259 @@
+//! Cell list + Verlet neighbour list with a skin, carrying contact history across rebuilds.
+//!
+//! Pairs (i < j) of spheres of *different* staples within r_i + r_j + skin are listed. Spheres of
+//! one staple never touch each other: consecutive ones overlap by construction (spacing = diameter)
+//! and are joined by a bond, and non-consecutive ones could only meet if a staple folded back on
+//! itself, which the bond stiffness (E·l²/(m·g) = 1e8) rules out under the loads of the protocol.
+//! The list is rebuilt only when some sphere has moved more than half the skin since the last
+//! build, which guarantees no touching pair is missing in between.
+
+use crate::parallel::for_each_segment_mut;
+use crate::world::{ContactStore, Particles};
+use nalgebra::Vector3;
+use rayon::prelude::*;
+
+/// Scratch memory of the neighbour search; holds no physical state.
+#[derive(Debug, Default)]
+pub struct NeighborList {
+    reference: Vec<Vector3<f64>>,
+    cell_start: Vec<u32>,
+    cell_items: Vec<u32>,
+    cell_of: Vec<u32>,
+    counts: Vec<u32>,
+    old_first: Vec<u32>,
+    old_partner: Vec<u32>,
+    old_shear: Vec<Vector3<f64>>,
+    /// First sphere of each listed pair (the CSR row, expanded).
+    pub pair_first: Vec<u32>,
+    /// `incoming_first[j]..incoming_first[j+1]` index `incoming_pair`: pairs whose second sphere is j.
+    pub incoming_first: Vec<u32>,
+    /// Pair indices, grouped by second sphere, ascending within each group.
+    pub incoming_pair: Vec<u32>,
+    grid: Grid,
+    /// Number of rebuilds so far.
+    pub rebuilds: u64,
+    built: bool,
+}
+
+#[derive(Debug, Default, Clone, Copy)]
+struct Grid {
+    origin: Vector3<f64>,
+    inv_cell: f64,
+    dims: [usize; 3],
+}
+
+impl Grid {
+    fn cell_coords(&self, x: &Vector3<f64>) -> [usize; 3] {
+        let mut c = [0usize; 3];
+        for a in 0..3 {
+            let k = ((x[a] - self.origin[a]) * self.inv_cell).floor();
+            c[a] = (k.max(0.0) as usize).min(self.dims[a] - 1);
+        }
+        c
+    }
+
+    fn index(&self, c: [usize; 3]) -> usize {
+        c[0] + self.dims[0] * (c[1] + self.dims[1] * c[2])
+    }
+}
+
+impl NeighborList {
+    /// True when the list must be rebuilt before forces are computed.
+    pub fn needs_rebuild(&self, positions: &[Vector3<f64>], skin: f64) -> bool {
+        if !self.built || self.reference.len() != positions.len() {
+            return true;
+        }
+        let limit = 0.25 * skin * skin;
+        positions
+            .par_iter()
+            .zip(self.reference.par_iter())
+            .any(|(x, r)| (x - r).norm_squared() > limit)
+    }
+
+    /// Forces a rebuild at the next force evaluation (after spheres were moved by hand).
+    pub fn invalidate(&mut self) {
+        self.built = false;
+    }
+
+    /// Rebuilds the pair list in `store`, carrying each surviving pair's history.
+    pub fn rebuild(&mut self, p: &Particles, skin: f64, store: &mut ContactStore) {
+        let n = p.len();
+        self.rebuilds += 1;
+        self.built = true;
+        self.reference.clear();
+        self.reference.extend_from_slice(&p.position);
+        std::mem::swap(&mut self.old_first, &mut store.first);
+        std::mem::swap(&mut self.old_partner, &mut store.partner);
+        std::mem::swap(&mut self.old_shear, &mut store.shear);
+        if self.old_first.len() != n + 1 {
+            // A world whose sphere count changed has no history to carry.
+            self.old_first.clear();
+            self.old_first.resize(n + 1, 0);
+            self.old_partner.clear();
+            self.old_shear.clear();
+        }
+        store.first.clear();
+        store.first.resize(n + 1, 0);
+        if n == 0 {
+            store.partner.clear();
+            store.shear.clear();
+            self.pair_first.clear();
+            self.incoming_first.clear();
+            self.incoming_first.push(0);
+            self.incoming_pair.clear();
+            return;
+        }
+        self.bin(p, skin);
+
+        let grid = self.grid;
+        let (cell_start, cell_items) = (&self.cell_start, &self.cell_items);
+        let visit = |i: usize, f: &mut dyn FnMut(u32)| {
+            let xi = p.position[i];
+            let c = grid.cell_coords(&xi);
+            for dz in -1i64..=1 {
+                for dy in -1i64..=1 {
+                    for dx in -1i64..=1 {
+                        let cc = [c[0] as i64 + dx, c[1] as i64 + dy, c[2] as i64 + dz];
+                        if (0..3).any(|a| cc[a] < 0 || cc[a] >= grid.dims[a] as i64) {
+                            continue;
+                        }
+                        let cell = grid.index([cc[0] as usize, cc[1] as usize, cc[2] as usize]);
+                        for &j in
+                            &cell_items[cell_start[cell] as usize..cell_start[cell + 1] as usize]
+                        {
+                            let ju = j as usize;
+                            if ju <= i || p.staple[ju] == p.staple[i] {
+                                continue;
+                            }
+                            let cut = p.radius[i] + p.radius[ju] + skin;
+                            if (p.position[ju] - xi).norm_squared() < cut * cut {
+                                f(j);
+                            }
+                        }
+                    }
+                }
+            }
+        };
+
+        self.counts.clear();
+        self.counts.resize(n, 0);
+        self.counts.par_iter_mut().enumerate().for_each(|(i, c)| {
+            let mut k = 0u32;
+            visit(i, &mut |_| k += 1);
+            *c = k;
+        });
+        for i in 0..n {
+            store.first[i + 1] = store.first[i] + self.counts[i];
+        }
+        let total = store.first[n] as usize;
+        store.partner.clear();
+        store.partner.resize(total, 0);
+        for_each_segment_mut(&mut store.partner, &store.first, |i, seg| {
+            let mut k = 0;
+            visit(i, &mut |j| {
+                seg[k] = j;
+                k += 1;
+            });
+            seg.sort_unstable();
+        });
+
+        // Carry history: both old and new segments of sphere i are sorted by partner.
+        store.shear.clear();
+        store.shear.resize(total, Vector3::zeros());
+        let (old_first, old_partner, old_shear) =
+            (&self.old_first, &self.old_partner, &self.old_shear);
+        let partner = &store.partner;
+        let first = &store.first;
+        for_each_segment_mut(&mut store.shear, first, |i, seg| {
+            let old = old_first[i] as usize..old_first[i + 1] as usize;
+            let (op, os) = (&old_partner[old.clone()], &old_shear[old]);
+            let new = &partner[first[i] as usize..first[i + 1] as usize];
+            let mut o = 0;
+            for (k, j) in new.iter().enumerate() {
+                while o < op.len() && op[o] < *j {
+                    o += 1;
+                }
+                if o < op.len() && op[o] == *j {
+                    seg[k] = os[o];
+                }
+            }
+        });
+
+        self.pair_first.clear();
+        self.pair_first.resize(total, 0);
+        for_each_segment_mut(&mut self.pair_first, &store.first, |i, seg| {
+            seg.fill(i as u32)
+        });
+
+        // Incoming lists by counting sort over pairs in ascending order.
+        self.incoming_first.clear();
+        self.incoming_first.resize(n + 1, 0);
+        for &j in &store.partner {
+            self.incoming_first[j as usize + 1] += 1;
+        }
+        for j in 0..n {
+            self.incoming_first[j + 1] += self.incoming_first[j];
+        }
+        self.incoming_pair.clear();
+        self.incoming_pair.resize(total, 0);
+        self.counts.iter_mut().for_each(|c| *c = 0);
+        for (k, &j) in store.partner.iter().enumerate() {
+            let j = j as usize;
+            self.incoming_pair[(self.incoming_first[j] + self.counts[j]) as usize] = k as u32;
+            self.counts[j] += 1;
+        }
+    }
+
+    fn bin(&mut self, p: &Particles, skin: f64) {
+        let n = p.len();
+        let mut lo = Vector3::repeat(f64::INFINITY);
+        let mut hi = Vector3::repeat(f64::NEG_INFINITY);
+        for x in &p.position {
+            lo = lo.inf(x);
+            hi = hi.sup(x);
+        }
+        let r_max = p.radius.iter().cloned().fold(0.0, f64::max);
+        let extent = hi - lo;
+        let mut cell = 2.0 * r_max + skin;
+        // Keep the grid near one cell per sphere, even if a few spheres fly far away.
+        let max_cells = (4 * n).max(27) as f64;
+        while (0..3)
+            .map(|a| (extent[a] / cell).floor() + 1.0)
+            .product::<f64>()
+            > max_cells
+        {
+            cell *= 1.5;
+        }
+        let dims = [0, 1, 2].map(|a| ((extent[a] / cell).floor() as usize + 1).max(1));
+        self.grid = Grid {
+            origin: lo,
+            inv_cell: 1.0 / cell,
+            dims,
+        };
+        let ncell = dims[0] * dims[1] * dims[2];
+        self.cell_start.clear();
+        self.cell_start.resize(ncell + 1, 0);
+        self.cell_of.clear();
+        let grid = self.grid;
+        self.cell_of.extend(
+            p.position
+                .iter()
+                .map(|x| grid.index(grid.cell_coords(x)) as u32),
+        );
+        for &c in &self.cell_of {
+            self.cell_start[c as usize + 1] += 1;
+        }
+        for c in 0..ncell {
+            self.cell_start[c + 1] += self.cell_start[c];
+        }
+        self.cell_items.clear();
+        self.cell_items.resize(n, 0);
+        self.counts.clear();
+        self.counts.resize(ncell, 0);
+        for (i, &c) in self.cell_of.iter().enumerate() {
+            let c = c as usize;
+            self.cell_items[(self.cell_start[c] + self.counts[c]) as usize] = i as u32;
+            self.counts[c] += 1;
+        }
+    }
+}

@@ -1,0 +1,7 @@
+//! Scene building blocks: the container and random non-overlapping staple placement.
+
+pub mod container;
+pub mod placement;
+
+pub use container::Container;
+pub use placement::{PlacementError, random_placements};

@@ -1,0 +1,410 @@
+//! The stepper: velocity Verlet over a [`World`], owning only scratch memory.
+//!
+//! One step (kick–drift–kick): v += F/m·dt/2, ω += τ/I·dt/2; x += v·dt, q ← exp(ω·dt)·q; t += dt;
+//! forces at the new positions; v += F/m·dt/2, ω += τ/I·dt/2. The orientation update is exact for
+//! a constant world-frame ω (spheres have isotropic inertia, so ω̇ = τ/I has no gyroscopic term).
+//!
+//! Force evaluation runs in three parallel passes that each write their own outputs: bonds → one
+//! record per bond, sphere pairs → one record per listed pair, then one gather per sphere that sums
+//! gravity, external load, its bonds, its pairs (as first sphere, then as second, each ascending)
+//! and its boundaries in that fixed order. Sums never depend on the thread count.
+
+use crate::bond::BondForce;
+use crate::contact::{ContactKinematics, PairEffective};
+use crate::neighbor::NeighborList;
+use crate::parallel::{REDUCTION_CHUNK, par_max};
+use crate::world::{WALL_SLOTS, WallSlot, World};
+use nalgebra::{UnitQuaternion, Vector3};
+use rayon::prelude::*;
+
+#[derive(Debug, Clone, Copy, Default)]
+struct PairOut {
+    force_i: Vector3<f64>,
+    torque_i: Vector3<f64>,
+    torque_j: Vector3<f64>,
+    touching: bool,
+}
+
+/// Per-sphere boundary forces of one evaluation, for the reaction totals.
+type WallOut = [(u32, Vector3<f64>); WALL_SLOTS];
+
+/// Working memory for stepping a world; rebuildable from the world at any time.
+#[derive(Debug, Default)]
+pub struct Stepper {
+    /// Neighbour search scratch.
+    pub neighbors: NeighborList,
+    bond_out: Vec<BondForce>,
+    pair_out: Vec<PairOut>,
+    bond_first: Vec<u32>,
+    bond_entry: Vec<u32>,
+    wall_out: Vec<WallOut>,
+    wall_partial: Vec<Vector3<f64>>,
+    bonds_seen: usize,
+}
+
+/// Pair-independent mixed moduli of the (single) staple material.
+#[derive(Clone, Copy)]
+struct Moduli {
+    e_star_pair: f64,
+    g_star_pair: f64,
+}
+
+impl Stepper {
+    /// Scratch sized for `world`.
+    pub fn new(world: &World) -> Self {
+        let mut s = Self::default();
+        s.index_bonds(world);
+        s
+    }
+
+    fn index_bonds(&mut self, world: &World) {
+        let n = world.particles.len();
+        self.bond_first.clear();
+        self.bond_first.resize(n + 1, 0);
+        for b in &world.bonds {
+            self.bond_first[b.i as usize + 1] += 1;
+            self.bond_first[b.j as usize + 1] += 1;
+        }
+        for i in 0..n {
+            self.bond_first[i + 1] += self.bond_first[i];
+        }
+        self.bond_entry.clear();
+        self.bond_entry.resize(self.bond_first[n] as usize, 0);
+        let mut fill = vec![0u32; n];
+        // Bond order is the fixed summation order: ascending bond index per sphere.
+        for (k, b) in world.bonds.iter().enumerate() {
+            for (sphere, role) in [(b.i as usize, 0u32), (b.j as usize, 1u32)] {
+                self.bond_entry[(self.bond_first[sphere] + fill[sphere]) as usize] =
+                    (k as u32) << 1 | role;
+                fill[sphere] += 1;
+            }
+        }
+        self.bond_out.clear();
+        self.bond_out
+            .resize(world.bonds.len(), BondForce::default());
+        self.bonds_seen = world.bonds.len();
+    }
+
+    /// Advances `world` by `steps` time steps.
+    pub fn run(&mut self, world: &mut World, steps: u64) {
+        for _ in 0..steps {
+            self.step(world);
+        }
+    }
+
+    /// Advances `world` by one time step.
+    pub fn step(&mut self, world: &mut World) {
+        if !world.forces_current || self.bonds_seen != world.bonds.len() {
+            self.compute_forces(world);
+        }
+        let dt = world.dt;
+        half_kick(world, 0.5 * dt);
+        drift(world, dt);
+        world.time += dt;
+        world.step += 1;
+        self.compute_forces(world);
+        half_kick(world, 0.5 * dt);
+    }
+
+    /// Evaluates forces and torques at the world's current state into `world.force/torque`.
+    ///
+    /// This also advances the contact histories by one time step, so call it once per step
+    /// ([`Stepper::step`] does); it is public for tests and diagnostics.
+    pub fn compute_forces(&mut self, world: &mut World) {
+        if self.bonds_seen != world.bonds.len()
+            || self.bond_first.len() != world.particles.len() + 1
+        {
+            self.index_bonds(world);
+        }
+        if self
+            .neighbors
+            .needs_rebuild(&world.particles.position, world.skin)
+        {
+            self.neighbors
+                .rebuild(&world.particles, world.skin, &mut world.contacts);
+        }
+        let World {
+            model,
+            particles: p,
+            bonds,
+            boundaries,
+            contacts,
+            wall_contacts,
+            boundary_force,
+            force,
+            torque,
+            dt,
+            time,
+            max_bond_strain,
+            drag,
+            ..
+        } = world;
+        let drag = *drag;
+        let dt = *dt;
+        let t = *time;
+        let law = model.contact_law;
+        let mat = model.material;
+        let nu = mat.poisson_ratio;
+        let moduli = Moduli {
+            e_star_pair: mat.youngs_modulus / (2.0 * (1.0 - nu * nu)),
+            g_star_pair: mat.youngs_modulus / (4.0 * (2.0 - nu) * (1.0 + nu)),
+        };
+
+        // Pass 1: bonds.
+        bonds
+            .par_iter()
+            .zip(self.bond_out.par_iter_mut())
+            .for_each(|(b, out)| {
+                *out = b.force(&p.bond_kinematics(b.i as usize, b.j as usize));
+            });
+        if !self.bond_out.is_empty() {
+            let worst = par_max(&self.bond_out, |o| o.strain.abs());
+            *max_bond_strain = max_bond_strain.max(worst);
+        }
+
+        // Pass 2: sphere pairs.
+        self.pair_out.resize(contacts.len(), PairOut::default());
+        let pair_first = &self.neighbors.pair_first;
+        contacts
+            .partner
+            .par_iter()
+            .zip(contacts.shear.par_iter_mut())
+            .zip(self.pair_out.par_iter_mut())
+            .enumerate()
+            .for_each(|(k, ((&j, shear), out))| {
+                let i = pair_first[k] as usize;
+                let j = j as usize;
+                let d = p.position[i] - p.position[j];
+                let (ri, rj) = (p.radius[i], p.radius[j]);
+                let reach = ri + rj;
+                let dist2 = d.norm_squared();
+                if dist2 >= reach * reach {
+                    *shear = Vector3::zeros();
+                    out.touching = false;
+                    return;
+                }
+                let dist = dist2.sqrt();
+                let n = d / dist;
+                let overlap = reach - dist;
+                let (ai, aj) = (ri - 0.5 * overlap, rj - 0.5 * overlap);
+                let v_rel = p.velocity[i]
+                    - p.velocity[j]
+                    - (ai * p.angular_velocity[i] + aj * p.angular_velocity[j]).cross(&n);
+                let (mi, mj) = (p.mass[i], p.mass[j]);
+                let eff = PairEffective {
+                    youngs_modulus: moduli.e_star_pair,
+                    shear_modulus: moduli.g_star_pair,
+                    radius: ri * rj / reach,
+                    mass: mi * mj / (mi + mj),
+                };
+                let kin = ContactKinematics {
+                    overlap,
+                    normal: n,
+                    relative_velocity: v_rel,
+                };
+                let c = law.evaluate(&eff, &kin, shear, dt);
+                let arm = n.cross(&c.tangential);
+                *out = PairOut {
+                    force_i: c.force,
+                    torque_i: -ai * arm,
+                    torque_j: -aj * arm,
+                    touching: true,
+                };
+            });
+
+        // Pass 3: gather per sphere, boundaries included.
+        let gravity = model.gravity;
+        let (bond_first, bond_entry, bond_out) =
+            (&self.bond_first, &self.bond_entry, &self.bond_out);
+        let (pair_out, incoming_first, incoming_pair) = (
+            &self.pair_out,
+            &self.neighbors.incoming_first,
+            &self.neighbors.incoming_pair,
+        );
+        let first = &contacts.first;
+        let boundaries = &*boundaries;
+        self.wall_out
+            .resize(p.len(), [(WallSlot::EMPTY, Vector3::zeros()); WALL_SLOTS]);
+        force
+            .par_iter_mut()
+            .zip(torque.par_iter_mut())
+            .zip(wall_contacts.par_iter_mut())
+            .zip(self.wall_out.par_iter_mut())
+            .enumerate()
+            .for_each(|(i, (((f_out, t_out), slots), wall_out))| {
+                let mut f = p.mass[i] * (gravity - drag * p.velocity[i]) + p.external_force[i];
+                let mut tq = p.external_torque[i] - (drag * p.inertia[i]) * p.angular_velocity[i];
+                for &e in &bond_entry[bond_first[i] as usize..bond_first[i + 1] as usize] {
+                    let o = &bond_out[(e >> 1) as usize];
+                    if e & 1 == 0 {
+                        f -= o.force_j;
+                        tq += o.torque_i;
+                    } else {
+                        f += o.force_j;
+                        tq += o.torque_j;
+                    }
+                }
+                for o in &pair_out[first[i] as usize..first[i + 1] as usize] {
+                    if o.touching {
+                        f += o.force_i;
+                        tq += o.torque_i;
+                    }
+                }
+                for &k in &incoming_pair[incoming_first[i] as usize..incoming_first[i + 1] as usize]
+                {
+                    let o = &pair_out[k as usize];
+                    if o.touching {
+                        f -= o.force_i;
+                        tq += o.torque_j;
+                    }
+                }
+                *wall_out = [(WallSlot::EMPTY, Vector3::zeros()); WALL_SLOTS];
+                let (fw, tw) =
+                    boundary_forces(i, p, boundaries, slots, wall_out, &law, &mat, t, dt);
+                *f_out = f + fw;
+                *t_out = tq + tw;
+            });
+
+        // Boundary reactions: fixed chunks, then a sequential sum over chunks.
+        let nb = boundaries.len();
+        boundary_force
+            .iter_mut()
+            .for_each(|f| *f = Vector3::zeros());
+        if nb > 0 && !p.is_empty() {
+            let chunks = p.len().div_ceil(REDUCTION_CHUNK);
+            self.wall_partial.clear();
+            self.wall_partial.resize(chunks * nb, Vector3::zeros());
+            self.wall_partial
+                .par_chunks_mut(nb)
+                .zip(self.wall_out.par_chunks(REDUCTION_CHUNK))
+                .for_each(|(acc, outs)| {
+                    for out in outs {
+                        for &(b, f) in out {
+                            if b != WallSlot::EMPTY {
+                                acc[b as usize] -= f;
+                            }
+                        }
+                    }
+                });
+            for partial in self.wall_partial.chunks(nb) {
+                for (total, part) in boundary_force.iter_mut().zip(partial) {
+                    *total += part;
+                }
+            }
+        }
+        world.forces_current = true;
+    }
+}
+
+/// Contacts of sphere `i` with every active boundary; updates its history slots.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn boundary_forces(
+    i: usize,
+    p: &crate::world::Particles,
+    boundaries: &[crate::boundary::Boundary],
+    slots: &mut [WallSlot; WALL_SLOTS],
+    wall_out: &mut WallOut,
+    law: &crate::contact::ContactLaw,
+    mat: &crate::contact::ContactMaterial,
+    t: f64,
+    dt: f64,
+) -> (Vector3<f64>, Vector3<f64>) {
+    let mut f = Vector3::zeros();
+    let mut tq = Vector3::zeros();
+    let mut touched = [false; WALL_SLOTS];
+    let (x, r) = (p.position[i], p.radius[i]);
+    let mut n_out = 0;
+    for (b, wall) in boundaries.iter().enumerate() {
+        if !wall.active {
+            continue;
+        }
+        let Some(hit) = wall.contact(t, &x, r) else {
+            continue;
+        };
+        // A sphere past a fifth boundary at once has left the box (the stability watch reports
+        // that); its extra contacts act without stored friction history rather than abort.
+        let mut spare = WallSlot::FREE;
+        let slot = match slots.iter().position(|s| s.boundary == b as u32) {
+            Some(s) => Some(s),
+            None => slots
+                .iter()
+                .position(|s| s.boundary == WallSlot::EMPTY)
+                .inspect(|&s| {
+                    slots[s] = WallSlot {
+                        boundary: b as u32,
+                        shear: Vector3::zeros(),
+                    };
+                }),
+        };
+        let shear = match slot {
+            Some(s) => {
+                touched[s] = true;
+                &mut slots[s].shear
+            }
+            None => &mut spare.shear,
+        };
+        let arm = r - 0.5 * hit.overlap;
+        let v_rel =
+            p.velocity[i] - arm * p.angular_velocity[i].cross(&hit.normal) - wall.velocity(t);
+        let eff = PairEffective::sphere_wall(mat, r, p.mass[i], mat);
+        let kin = ContactKinematics {
+            overlap: hit.overlap,
+            normal: hit.normal,
+            relative_velocity: v_rel,
+        };
+        let c = law.evaluate(&eff, &kin, shear, dt);
+        f += c.force;
+        tq -= arm * hit.normal.cross(&c.tangential);
+        if n_out < WALL_SLOTS {
+            wall_out[n_out] = (b as u32, c.force);
+            n_out += 1;
+        }
+    }
+    for (s, slot) in slots.iter_mut().enumerate() {
+        if !touched[s] {
+            *slot = WallSlot::FREE;
+        }
+    }
+    (f, tq)
+}
+
+fn half_kick(world: &mut World, h: f64) {
+    let World {
+        particles: p,
+        force,
+        torque,
+        ..
+    } = world;
+    let (mass, inertia, frozen) = (&p.mass, &p.inertia, &p.frozen);
+    p.velocity
+        .par_iter_mut()
+        .zip(p.angular_velocity.par_iter_mut())
+        .enumerate()
+        .for_each(|(i, (v, w))| {
+            if frozen[i] {
+                *v = Vector3::zeros();
+                *w = Vector3::zeros();
+            } else {
+                *v += force[i] * (h / mass[i]);
+                *w += torque[i] * (h / inertia[i]);
+            }
+        });
+}
+
+fn drift(world: &mut World, dt: f64) {
+    let p = &mut world.particles;
+    let (velocity, angular_velocity) = (&p.velocity, &p.angular_velocity);
+    p.position
+        .par_iter_mut()
+        .zip(p.orientation.par_iter_mut())
+        .enumerate()
+        .for_each(|(i, (x, q))| {
+            *x += velocity[i] * dt;
+            let w = angular_velocity[i];
+            if w != Vector3::zeros() {
+                let turned = UnitQuaternion::from_scaled_axis(w * dt) * *q;
+                *q = UnitQuaternion::new_normalize(turned.into_inner());
+            }
+        });
+}

@@ -1,0 +1,10 @@
+//! Engine verification against closed-form solutions and the LAMMPS reference.
+
+mod beam;
+mod common;
+mod conservation;
+mod determinism;
+mod friction;
+mod impact;
+mod lammps;
+mod rest;
