@@ -15,16 +15,12 @@ pub enum BenchScene {
     Vibration,
 }
 
-/// Default time-step fraction of the critical step (close to the paper's 2e-5·sqrt(l/g)).
-pub const DEFAULT_DT_FRACTION: f64 = 0.25;
-
 /// Builds the benchmark world: `staples` paper staples (θ = 90°) placed without overlap in a
 /// column over the 60 × 40 mm box at ≈3 % solid fraction, starting 1 mm above the bottom.
 pub fn bench_world(scene: BenchScene, staples: usize, seed: u64) -> anyhow::Result<World> {
     let model = Model::paper();
     let shape = StapleGeometry::default().build()?;
-    let dt = DEFAULT_DT_FRACTION
-        * crate::timestep::limits(&model, std::slice::from_ref(&shape), 1.0).critical();
+    let dt = crate::timestep::default_dt(&model, std::slice::from_ref(&shape));
     let mut world = World::new(model, dt, 0.25 * shape.geometry.sphere_diameter);
     let container = Container::default();
     let solid = staples as f64 * shape.sphere_count() as f64 * std::f64::consts::PI / 6.0

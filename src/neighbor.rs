@@ -7,7 +7,7 @@
 //! The list is rebuilt only when some sphere has moved more than half the skin since the last
 //! build, which guarantees no touching pair is missing in between.
 
-use crate::parallel::for_each_segment_mut;
+use crate::parallel::{MIN_LEN, for_each_segment_mut};
 use crate::world::{ContactStore, Particles};
 use nalgebra::Vector3;
 use rayon::prelude::*;
@@ -67,6 +67,7 @@ impl NeighborList {
         positions
             .par_iter()
             .zip(self.reference.par_iter())
+            .with_min_len(MIN_LEN)
             .any(|(x, r)| (x - r).norm_squared() > limit)
     }
 
@@ -137,11 +138,15 @@ impl NeighborList {
 
         self.counts.clear();
         self.counts.resize(n, 0);
-        self.counts.par_iter_mut().enumerate().for_each(|(i, c)| {
-            let mut k = 0u32;
-            visit(i, &mut |_| k += 1);
-            *c = k;
-        });
+        self.counts
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(MIN_LEN)
+            .for_each(|(i, c)| {
+                let mut k = 0u32;
+                visit(i, &mut |_| k += 1);
+                *c = k;
+            });
         for i in 0..n {
             store.first[i + 1] = store.first[i] + self.counts[i];
         }

@@ -7,6 +7,10 @@
 
 use rayon::prelude::*;
 
+/// Smallest number of elements one parallel task gets: below it the thread hand-off costs more
+/// than the work (a 10-staple scene runs on one thread; a 1000-staple one uses all of them).
+pub const MIN_LEN: usize = 256;
+
 /// Elements per chunk of a deterministic reduction.
 pub const REDUCTION_CHUNK: usize = 2048;
 

@@ -12,7 +12,7 @@
 use crate::bond::BondForce;
 use crate::contact::{ContactKinematics, PairEffective};
 use crate::neighbor::NeighborList;
-use crate::parallel::{REDUCTION_CHUNK, par_max};
+use crate::parallel::{MIN_LEN, REDUCTION_CHUNK, par_max};
 use crate::world::{WALL_SLOTS, WallSlot, World};
 use nalgebra::{UnitQuaternion, Vector3};
 use rayon::prelude::*;
@@ -86,10 +86,18 @@ impl Stepper {
     }
 
     /// Advances `world` by `steps` time steps.
+    ///
+    /// The loop itself runs on a rayon worker, so a pass too small to split runs inline instead
+    /// of being handed to the pool and waited for (which dominated small scenes).
     pub fn run(&mut self, world: &mut World, steps: u64) {
-        for _ in 0..steps {
-            self.step(world);
-        }
+        rayon::join(
+            || {
+                for _ in 0..steps {
+                    self.step(world);
+                }
+            },
+            || (),
+        );
     }
 
     /// Advances `world` by one time step.
@@ -171,6 +179,7 @@ impl Stepper {
             .zip(contacts.shear.par_iter_mut())
             .zip(self.pair_out.par_iter_mut())
             .enumerate()
+            .with_min_len(MIN_LEN)
             .for_each(|(k, ((&j, shear), out))| {
                 let i = pair_first[k] as usize;
                 let j = j as usize;
@@ -231,6 +240,7 @@ impl Stepper {
             .zip(wall_contacts.par_iter_mut())
             .zip(self.wall_out.par_iter_mut())
             .enumerate()
+            .with_min_len(MIN_LEN)
             .for_each(|(i, (((f_out, t_out), slots), wall_out))| {
                 let mut f = p.mass[i] * (gravity - drag * p.velocity[i]) + p.external_force[i];
                 let mut tq = p.external_torque[i] - (drag * p.inertia[i]) * p.angular_velocity[i];
@@ -381,6 +391,7 @@ fn half_kick(world: &mut World, h: f64) {
         .par_iter_mut()
         .zip(p.angular_velocity.par_iter_mut())
         .enumerate()
+        .with_min_len(MIN_LEN)
         .for_each(|(i, (v, w))| {
             if frozen[i] {
                 *v = Vector3::zeros();
@@ -399,6 +410,7 @@ fn drift(world: &mut World, dt: f64) {
         .par_iter_mut()
         .zip(p.orientation.par_iter_mut())
         .enumerate()
+        .with_min_len(MIN_LEN)
         .for_each(|(i, (x, q))| {
             *x += velocity[i] * dt;
             let w = angular_velocity[i];

@@ -13,6 +13,18 @@ use crate::geometry::StapleShape;
 use crate::model::Model;
 use nalgebra::{UnitQuaternion, Vector3};
 
+/// Default safety fraction of the critical step: 0.25 gives 6.8e-7 s for the paper's staple,
+/// close to the paper's 2e-5·sqrt(l/g) = 7.1e-7 s (accuracy studies belong to the speed issue).
+pub const DEFAULT_SAFETY: f64 = 0.25;
+
+/// Reference impact speed for the contact limit, m/s.
+pub const DEFAULT_REFERENCE_SPEED: f64 = 1.0;
+
+/// The default time step for staples of `shapes`: [`DEFAULT_SAFETY`] × the critical step, s.
+pub fn default_dt(model: &Model, shapes: &[StapleShape]) -> f64 {
+    DEFAULT_SAFETY * limits(model, shapes, DEFAULT_REFERENCE_SPEED).critical()
+}
+
 /// The time-step limits of a model, s.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TimeStepLimits {

@@ -261,6 +261,8 @@ impl World {
         self.forces_current = false;
     }
 
+    /// Ends a staple's sphere range. Adding spheres resets the pair history, so build the
+    /// scene before stepping it.
     fn close_staple(&mut self) {
         self.staples.first_sphere.push(self.particles.len() as u32);
         self.contacts.first = vec![0; self.particles.len() + 1];

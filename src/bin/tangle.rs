@@ -1,7 +1,11 @@
 //! The `tangle` command line.
 
 use clap::{Parser, Subcommand};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
 use tangle::bench::{BenchScene, bench_world, time_steps};
+use tangle::output::{write_series_csv, write_state_csv};
+use tangle::scene::file::SceneFile;
 
 #[derive(Parser)]
 #[command(name = "tangle", version, about = "DEM engine for entangled staples")]
@@ -12,6 +16,14 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Runs a scene file's pluviation → vibration → pull and writes series and states as CSV.
+    Scene {
+        /// The scene file (TOML; see `tangle::scene::file`).
+        file: PathBuf,
+        /// Output folder (default: `runs/<file stem>/`).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Benchmarks.
     Bench {
         #[command(subcommand)]
@@ -44,20 +56,131 @@ enum BenchCommand {
     },
 }
 
+/// An error caused by the user's input (exit code 2) rather than a failure (exit code 1).
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+struct BadInput(String);
+
 fn main() {
     let cli = Cli::parse();
     let code = match run(cli) {
         Ok(()) => 0,
         Err(e) => {
             eprintln!("tangle: error: {e:#}");
-            1
+            if e.downcast_ref::<BadInput>().is_some() {
+                2
+            } else {
+                1
+            }
         }
     };
     std::process::exit(code);
 }
 
+fn run_scene(file: &Path, out: Option<PathBuf>) -> anyhow::Result<()> {
+    let scene = SceneFile::load(file).map_err(|e| BadInput(e.to_string()))?;
+    let stem = file
+        .file_stem()
+        .map_or("scene".into(), |s| s.to_string_lossy().into_owned());
+    let out = out.unwrap_or_else(|| Path::new("runs").join(stem));
+    std::fs::create_dir_all(&out)?;
+    let model = tangle::Model::new(scene.model, scene.pluviation.staple)
+        .map_err(|e| BadInput(e.to_string()))?;
+
+    let t = Instant::now();
+    let mut world = scene
+        .pluviation
+        .build(model)
+        .map_err(|e| BadInput(e.to_string()))?;
+    println!(
+        "pluviation: {} staples, {} spheres, dt {:.3e} s ...",
+        world.staples.len(),
+        world.particles.len(),
+        world.dt
+    );
+    let pl = scene.pluviation.settle(&mut world)?;
+    write_series_csv(
+        &out.join("pluviation.csv"),
+        &[
+            ("time_s", &pl.settle.time),
+            ("kinetic_per_staple_J", &pl.settle.kinetic_per_staple),
+            ("bed_height_m", &pl.settle.bed_height),
+        ],
+    )?;
+    write_state_csv(&out.join("state_pluviation.csv"), &world)?;
+    println!(
+        "pluviation: settled at t = {:.3} s ({} steps) in {:.1} s wall: bed height {:.2} mm, packing fraction {:.3}",
+        world.time,
+        pl.steps,
+        t.elapsed().as_secs_f64(),
+        pl.bed_height * 1e3,
+        pl.packing_fraction
+    );
+
+    if scene.vibration.cycles > 0 {
+        let t = Instant::now();
+        let vib = scene.vibration;
+        let rec = vib.run(&mut world, &[], |_, _| {});
+        write_series_csv(
+            &out.join("vibration.csv"),
+            &[
+                ("time_s", &rec.time),
+                ("cycle", &rec.cycle),
+                ("container_z_m", &rec.container_z),
+                ("kinetic_per_staple_J", &rec.kinetic_per_staple),
+                ("bed_height_m", &rec.bed_height),
+                ("top_m", &rec.top),
+            ],
+        )?;
+        write_state_csv(&out.join("state_vibration.csv"), &world)?;
+        println!(
+            "vibration: {} cycles at {} Hz (Γ = {:.2}, {:.0} steps/cycle) in {:.1} s wall",
+            vib.cycles,
+            vib.frequency,
+            rec.gamma,
+            rec.steps_per_cycle,
+            t.elapsed().as_secs_f64()
+        );
+    }
+
+    let t = Instant::now();
+    let snap_dir = out.clone();
+    let mut snap_err = None;
+    let rec = scene.pull.run(&mut world, |r, w| {
+        if let Err(e) = write_state_csv(&snap_dir.join(format!("state_pull_u{r:.3}.csv")), w) {
+            snap_err.get_or_insert(e);
+        }
+    });
+    if let Some(e) = snap_err {
+        return Err(e.into());
+    }
+    write_series_csv(
+        &out.join("pull.csv"),
+        &[
+            ("time_s", &rec.time),
+            ("extension_m", &rec.extension),
+            ("extension_ratio", &rec.extension_ratio),
+            ("force_left_N", &rec.force_left),
+            ("force_right_N", &rec.force_right),
+            ("force_N", &rec.force),
+        ],
+    )?;
+    let fmax = rec.force.iter().cloned().fold(0.0, f64::max);
+    println!(
+        "pull: L = {:.1} mm, speed {:.2e} m/s, to u/L = {} in {:.1} s wall: peak force {:.3e} N",
+        rec.separation * 1e3,
+        rec.speed,
+        scene.pull.max_extension_ratio,
+        t.elapsed().as_secs_f64(),
+        fmax
+    );
+    println!("outputs in {}", out.display());
+    Ok(())
+}
+
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
+        Command::Scene { file, out } => run_scene(&file, out)?,
         Command::Bench {
             which:
                 BenchCommand::Speed {

@@ -64,7 +64,7 @@ impl Boundary {
         let offset = self.motion.offset(t);
         match &self.shape {
             Shape::Plane(p) => p.contact(&(x - offset), r),
-            Shape::Cylinder(c) => c.contact(&(x - offset), r),
+            Shape::Cylinder(c) => c.contact(&(x - offset), r, t),
         }
     }
 
@@ -73,7 +73,7 @@ impl Boundary {
         let offset = self.motion.offset(t);
         match &self.shape {
             Shape::Plane(p) => p.distance(&(x - offset)) - r,
-            Shape::Cylinder(c) => c.distance(&(x - offset)) - r,
+            Shape::Cylinder(c) => c.distance(&(x - offset), t) - r,
         }
     }
 

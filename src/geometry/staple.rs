@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 
 /// Parameters that build one staple (lengths in m, angle in degrees).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct StapleGeometry {
     /// Crown length l, m (paper: 12.27 mm).
     pub crown_length: f64,

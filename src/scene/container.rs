@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 
 /// An open rectangular container centred on x = y = 0 with its bottom at z = 0, m.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct Container {
     /// Inner length along x, m (paper: 60 mm).
     pub length: f64,
@@ -27,6 +27,12 @@ impl Default for Container {
 }
 
 impl Container {
+    /// Names of the container's boundaries, in the order [`Container::boundaries`] makes them.
+    pub const NAMES: [&'static str; 5] = ["bottom", "x_min", "x_max", "y_min", "y_max"];
+
+    /// Names of the side walls (removed before the pull).
+    pub const SIDE_WALLS: [&'static str; 4] = ["x_min", "x_max", "y_min", "y_max"];
+
     /// Bottom and side walls as boundaries, all moving with `motion`, in the order
     /// bottom, x_min, x_max, y_min, y_max.
     pub fn boundaries(&self, motion: Motion) -> Vec<Boundary> {
@@ -43,11 +49,13 @@ impl Container {
         .collect()
     }
 
-    /// True if a sphere of radius `r` at `x` lies inside the walls (below the rim).
+    /// True if a sphere of radius `r` at `x` lies inside the walls and below the rim, allowing a
+    /// contact overlap of up to 5 % of r (pressed against a wall is still inside).
     pub fn contains(&self, x: &Vector3<f64>, r: f64) -> bool {
-        x.x.abs() <= 0.5 * self.length - r + 1e-9
-            && x.y.abs() <= 0.5 * self.width - r + 1e-9
-            && x.z >= r - 1e-5
+        let slack = 0.05 * r;
+        x.x.abs() <= 0.5 * self.length - r + slack
+            && x.y.abs() <= 0.5 * self.width - r + slack
+            && x.z >= r - slack
             && x.z <= self.height
     }
 }

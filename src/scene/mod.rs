@@ -1,6 +1,7 @@
 //! Scene building blocks: the container and random non-overlapping staple placement.
 
 pub mod container;
+pub mod file;
 pub mod placement;
 
 pub use container::Container;

@@ -55,9 +55,9 @@ pub fn staple(theta_deg: f64) -> StapleShape {
     .unwrap()
 }
 
-/// The engine's default time step for `model` and the paper staple: 0.25 of critical.
+/// The engine's default time step for `model` and the paper staple.
 pub fn default_dt(model: &Model) -> f64 {
-    0.25 * tangle::timestep::limits(model, &[staple(90.0)], 1.0).critical()
+    tangle::timestep::default_dt(model, &[staple(90.0)])
 }
 
 /// Maximum |v| over spheres.

@@ -1,0 +1,158 @@
+//! Scene files: one TOML document describing a pluviate → vibrate → pull run.
+//!
+//! ```toml
+//! [model]        # tangle::ModelParams, all optional
+//! [pluviation]   # tangle::stage::Pluviation (staples, staple, initial, container, …)
+//! [vibration]    # tangle::stage::Vibration (amplitude, frequency, cycles, …)
+//! [pull]         # tangle::stage::Pull (rods_per_end, rod_diameter, speed, …)
+//! ```
+//! Every table and key is optional and unknown keys are errors. The pull's container is taken from
+//! the pluviation's.
+
+use crate::ModelParams;
+use crate::stage::{Pluviation, Pull, Vibration};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// A parsed scene file.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SceneFile {
+    /// Physical parameters.
+    pub model: ModelParams,
+    /// Pluviation stage.
+    pub pluviation: Pluviation,
+    /// Vibration stage (cycles = 0 skips it).
+    pub vibration: Vibration,
+    /// Tensile pull stage.
+    pub pull: Pull,
+}
+
+/// A scene file that could not be used.
+#[derive(Debug, thiserror::Error)]
+pub enum SceneFileError {
+    /// The file could not be read.
+    #[error("{path}: cannot read: {source}")]
+    Read {
+        /// The file.
+        path: String,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// The TOML is malformed or has an unknown key or a wrong type (the message names it).
+    #[error("{path}: {message}")]
+    Parse {
+        /// The file.
+        path: String,
+        /// The parser's message, with line and key.
+        message: String,
+    },
+    /// A value is out of range.
+    #[error("{path}: {message}")]
+    Range {
+        /// The file.
+        path: String,
+        /// Which key and what range.
+        message: String,
+    },
+}
+
+impl SceneFile {
+    /// Reads and validates a scene file.
+    pub fn load(path: &Path) -> Result<Self, SceneFileError> {
+        let p = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| SceneFileError::Read {
+            path: p.clone(),
+            source,
+        })?;
+        let mut scene: SceneFile = toml::from_str(&text).map_err(|e| SceneFileError::Parse {
+            path: p.clone(),
+            message: e.to_string(),
+        })?;
+        scene.pull.container = scene.pluviation.container;
+        scene
+            .validate()
+            .map_err(|message| SceneFileError::Range { path: p, message })?;
+        Ok(scene)
+    }
+
+    /// Range checks that serde cannot express.
+    pub fn validate(&self) -> Result<(), String> {
+        self.model.validate().map_err(|e| format!("[model] {e}"))?;
+        self.pluviation
+            .staple
+            .validate()
+            .map_err(|e| format!("[pluviation.staple] {e}"))?;
+        let pos = |name: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(format!("{name} = {v} must be a positive number"))
+            }
+        };
+        let c = &self.pluviation.container;
+        pos("[pluviation.container] length", c.length)?;
+        pos("[pluviation.container] width", c.width)?;
+        pos("[pluviation.container] height", c.height)?;
+        pos(
+            "[pluviation.settling] max_time",
+            self.pluviation.settling.max_time,
+        )?;
+        pos("[vibration] frequency", self.vibration.frequency)?;
+        if !(self.vibration.amplitude.is_finite() && self.vibration.amplitude >= 0.0) {
+            return Err(format!(
+                "[vibration] amplitude = {} must be >= 0 m",
+                self.vibration.amplitude
+            ));
+        }
+        pos("[pull] rod_diameter", self.pull.rod_diameter)?;
+        pos("[pull] max_extension_ratio", self.pull.max_extension_ratio)?;
+        pos("[pull] sample_every", self.pull.sample_every)?;
+        if self.pull.rods_per_end == 0 {
+            return Err("[pull] rods_per_end must be at least 1".into());
+        }
+        if !(self.pull.inset > 0.0 && self.pull.inset < 0.5 * c.length) {
+            return Err(format!(
+                "[pull] inset = {} must lie in (0, container length / 2)",
+                self.pull.inset
+            ));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn load_str(text: &str) -> Result<SceneFile, SceneFileError> {
+        let dir = std::env::temp_dir().join(format!("tangle-scene-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join(format!("s{}.toml", text.len()));
+        std::fs::write(&path, text).unwrap();
+        SceneFile::load(&path)
+    }
+
+    #[test]
+    fn empty_file_gives_the_paper_defaults() {
+        let s = load_str("").unwrap();
+        assert_eq!(s.pluviation.staples, 1000);
+        assert_eq!(s.vibration.amplitude, 2.5e-3);
+    }
+
+    #[test]
+    fn unknown_key_is_named() {
+        let e = load_str("[vibration]\nfrequncy = 20.0\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("frequncy"), "{e}");
+    }
+
+    #[test]
+    fn out_of_range_value_is_named() {
+        let e = load_str("[vibration]\nfrequency = -1.0\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("[vibration] frequency"), "{e}");
+    }
+}

@@ -1,0 +1,184 @@
+//! Tensile pull: relax, insert six rods at each end, relax, remove the side walls, then move the
+//! two rod sets apart along x and record force against extension.
+//!
+//! Rods are vertical cylinders on two lines x = ±(length/2 − inset), evenly across y. They grow
+//! from zero radius over `insert_time` (a gentle insertion into the bed rather than a sudden
+//! overlap), then the bed relaxes again. The rod sets then move at ±`speed`; the extension is
+//! u = 2·speed·(t − t_pull), L the initial separation of the two lines, and the force on a set is
+//! the x-force the staples exert on its rods (positive when they hold it back).
+//!
+//! Quasi-static rate: the default speed, 1 % of sqrt(g·l) ≈ 3.5 mm/s per set, keeps the kinetic
+//! energy of the pull far below the gravitational energy scale of a staple; the two sets' forces
+//! agreeing (their difference is inertia) is the check the record carries.
+
+use super::settle::{SettleRecord, Settling};
+use crate::boundary::{Boundary, Cylinder, Motion, Shape};
+use crate::scene::Container;
+use crate::{Stepper, World};
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+/// Parameters of a tensile pull.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Pull {
+    /// Container whose side walls are removed (must match the pluviation's).
+    pub container: Container,
+    /// Relaxation before the rods and after their insertion.
+    pub relax: Settling,
+    /// Rods per end (paper: 6).
+    pub rods_per_end: usize,
+    /// Rod diameter, m.
+    pub rod_diameter: f64,
+    /// Distance of each rod line from its end wall, m.
+    pub inset: f64,
+    /// Time over which rods grow to full size, s.
+    pub insert_time: f64,
+    /// Speed of each rod set, m/s (0: 1 % of sqrt(g·l)).
+    pub speed: f64,
+    /// Stop at this normalised extension u/L (paper: 3).
+    pub max_extension_ratio: f64,
+    /// Record a sample every this much u/L.
+    pub sample_every: f64,
+    /// Hand out full snapshots at these u/L.
+    pub snapshots: Vec<f64>,
+}
+
+impl Default for Pull {
+    fn default() -> Self {
+        Self {
+            container: Container::default(),
+            relax: Settling {
+                max_time: 0.3,
+                ..Settling::default()
+            },
+            rods_per_end: 6,
+            rod_diameter: 1.0e-3,
+            inset: 5e-3,
+            insert_time: 0.02,
+            speed: 0.0,
+            max_extension_ratio: 3.0,
+            sample_every: 0.005,
+            snapshots: vec![0.5, 1.0, 2.0, 3.0],
+        }
+    }
+}
+
+/// What a pull records.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct PullRecord {
+    /// Relaxation before the rods.
+    pub relax_before: SettleRecord,
+    /// Relaxation after inserting the rods.
+    pub relax_after: SettleRecord,
+    /// Initial rod-line separation L, m.
+    pub separation: f64,
+    /// Rod-set speed used, m/s.
+    pub speed: f64,
+    /// Sample times, s.
+    pub time: Vec<f64>,
+    /// Extension u, m.
+    pub extension: Vec<f64>,
+    /// Normalised extension u/L.
+    pub extension_ratio: Vec<f64>,
+    /// Force holding back the −x rod set, N.
+    pub force_left: Vec<f64>,
+    /// Force holding back the +x rod set, N.
+    pub force_right: Vec<f64>,
+    /// Bundle force, the mean of the two, N.
+    pub force: Vec<f64>,
+}
+
+impl Pull {
+    /// Rod-set speed, m/s.
+    pub fn rod_speed(&self, world: &World) -> f64 {
+        if self.speed > 0.0 {
+            return self.speed;
+        }
+        let l = world.model.reference_staple.crown_length;
+        0.01 * (world.model.params.gravity * l).sqrt()
+    }
+
+    /// Runs the whole pull on a settled or vibrated `world`, calling `at_snapshot(u/L, world)`.
+    pub fn run(&self, world: &mut World, mut at_snapshot: impl FnMut(f64, &World)) -> PullRecord {
+        for b in world.boundaries.iter_mut() {
+            if Container::NAMES.contains(&b.name.as_str()) {
+                b.motion = Motion::Fixed;
+            }
+        }
+        let mut stepper = Stepper::new(world);
+        let mut rec = PullRecord {
+            relax_before: self.relax.run(world, &mut stepper),
+            ..Default::default()
+        };
+
+        let c = &self.container;
+        let x_line = 0.5 * c.length - self.inset;
+        let first_rod = world.boundaries.len();
+        for (side, x) in [("left", -x_line), ("right", x_line)] {
+            for k in 0..self.rods_per_end {
+                let y = -0.5 * c.width + (k as f64 + 0.5) * c.width / self.rods_per_end as f64;
+                let rod = Cylinder::vertical(x, y, 0.5 * self.rod_diameter)
+                    .growing(world.time, self.insert_time);
+                world.add_boundary(Boundary::new(
+                    format!("rod_{side}_{k}"),
+                    Shape::Cylinder(rod),
+                    Motion::Fixed,
+                ));
+            }
+        }
+        stepper = Stepper::new(world);
+        stepper.run(world, (self.insert_time / world.dt).ceil() as u64);
+        rec.relax_after = self.relax.run(world, &mut stepper);
+
+        for b in world.boundaries.iter_mut() {
+            if Container::SIDE_WALLS.contains(&b.name.as_str()) {
+                b.active = false;
+            }
+        }
+        let v = self.rod_speed(world);
+        let t_pull = world.time;
+        let n = self.rods_per_end;
+        for (k, b) in world.boundaries[first_rod..].iter_mut().enumerate() {
+            let dir = if k < n { -1.0 } else { 1.0 };
+            b.motion = Motion::Linear {
+                velocity: Vector3::new(dir * v, 0.0, 0.0),
+                start_time: t_pull,
+                start_offset: Vector3::zeros(),
+            };
+        }
+        world.forces_current = false;
+        let separation = 2.0 * x_line;
+        rec.separation = separation;
+        rec.speed = v;
+        let mut pending: Vec<f64> = self.snapshots.clone();
+        pending.sort_by(f64::total_cmp);
+        let mut next_snapshot = 0;
+        let mut sample = 0u64;
+        loop {
+            let ratio = (sample as f64 * self.sample_every).min(self.max_extension_ratio);
+            let target = t_pull + ratio * separation / (2.0 * v);
+            let steps = ((target - world.time) / world.dt).round().max(0.0) as u64;
+            stepper.run(world, steps);
+            let forces = &world.boundary_force[first_rod..];
+            let left: f64 = forces[..n].iter().map(|f| f.x).sum();
+            let right: f64 = -forces[n..].iter().map(|f| f.x).sum::<f64>();
+            let u = 2.0 * v * (world.time - t_pull);
+            rec.time.push(world.time);
+            rec.extension.push(u);
+            rec.extension_ratio.push(u / separation);
+            rec.force_left.push(left);
+            rec.force_right.push(right);
+            rec.force.push(0.5 * (left + right));
+            while next_snapshot < pending.len() && pending[next_snapshot] <= ratio + 1e-12 {
+                at_snapshot(pending[next_snapshot], world);
+                next_snapshot += 1;
+            }
+            if ratio >= self.max_extension_ratio {
+                break;
+            }
+            sample += 1;
+        }
+        rec
+    }
+}

@@ -1,0 +1,155 @@
+//! Vibration: the container (bottom and side walls) moves as z(t) = A·sin(2πf(t − t₀)).
+//!
+//! Default A = 2.5 mm (the experiments') and f = 20 Hz, i.e. Γ = A(2πf)²/g ≈ 4.0. tangle keeps
+//! real density and g and scales only E, so rigid-body time scales are physical; but the
+//! experiments' 30 Hz (Γ ≈ 9) throws staples of a loose test bed over the 30 mm rim here (32 mm
+//! measured on ten staples, less dissipation than acrylic and plastic steel), which the paper's
+//! criterion "staples move but are not ejected" rules out. At 20 Hz every cycle lifts the bed off
+//! the bottom (Γ > 1) and the tests check that nothing rises above the rim.
+//! Cycle k ends at t₀ + k/f; the stage can hand the state out at any list of cycle counts.
+
+use super::settle::{bed_height, kinetic_per_staple};
+use crate::boundary::Motion;
+use crate::scene::Container;
+use crate::{Stepper, World};
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+/// Parameters of a vibration run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Vibration {
+    /// Amplitude A, m (paper: 2.5 mm).
+    pub amplitude: f64,
+    /// Frequency f, Hz (default 20 Hz, Γ ≈ 4).
+    pub frequency: f64,
+    /// Cycles to run in all.
+    pub cycles: u64,
+    /// Samples of the record per cycle.
+    pub samples_per_cycle: u32,
+}
+
+impl Default for Vibration {
+    fn default() -> Self {
+        Self {
+            amplitude: 2.5e-3,
+            frequency: 20.0,
+            cycles: 10,
+            samples_per_cycle: 20,
+        }
+    }
+}
+
+/// What a vibration run records.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct VibrationRecord {
+    /// Sample times, s.
+    pub time: Vec<f64>,
+    /// Cycles completed at each sample (fractional).
+    pub cycle: Vec<f64>,
+    /// Container displacement at each sample, m.
+    pub container_z: Vec<f64>,
+    /// Mean kinetic energy per staple, J.
+    pub kinetic_per_staple: Vec<f64>,
+    /// Bed height above the container bottom, m.
+    pub bed_height: Vec<f64>,
+    /// Highest sphere top above the container bottom, m (compare with the rim height).
+    pub top: Vec<f64>,
+    /// Time steps per cycle, 1/(f·dt).
+    pub steps_per_cycle: f64,
+    /// Dimensionless peak acceleration Γ = A(2πf)²/g.
+    pub gamma: f64,
+}
+
+impl Vibration {
+    /// Γ = A(2πf)²/g.
+    pub fn gamma(&self, gravity: f64) -> f64 {
+        self.amplitude * (2.0 * std::f64::consts::PI * self.frequency).powi(2) / gravity
+    }
+
+    /// The sinusoid's phase origin t₀ in `world`, starting the motion now if it is not running.
+    fn start(&self, world: &mut World) -> f64 {
+        let mut t0 = None;
+        for b in world
+            .boundaries
+            .iter_mut()
+            .filter(|b| Container::NAMES.contains(&b.name.as_str()))
+        {
+            match b.motion {
+                Motion::Sinusoid { start_time, .. } => t0 = Some(start_time),
+                _ => {
+                    b.motion = Motion::Sinusoid {
+                        axis: Vector3::z(),
+                        amplitude: self.amplitude,
+                        frequency: self.frequency,
+                        start_time: world.time,
+                    };
+                }
+            }
+        }
+        t0.unwrap_or(world.time)
+    }
+
+    /// Cycles completed by `world` (an already vibrating world resumes where it stands).
+    pub fn cycles_done(&self, world: &World) -> u64 {
+        let t0 = world
+            .boundaries
+            .iter()
+            .find_map(|b| match b.motion {
+                Motion::Sinusoid { start_time, .. } if b.name == "bottom" => Some(start_time),
+                _ => None,
+            })
+            .unwrap_or(world.time);
+        ((world.time - t0) * self.frequency + 1e-6).floor().max(0.0) as u64
+    }
+
+    /// Vibrates `world` up to `self.cycles`, calling `at_stop(k, world)` on reaching each cycle
+    /// count k in `stops` (e.g. to checkpoint and branch into a pull).
+    pub fn run(
+        &self,
+        world: &mut World,
+        stops: &[u64],
+        mut at_stop: impl FnMut(u64, &World),
+    ) -> VibrationRecord {
+        let t0 = self.start(world);
+        let mut stepper = Stepper::new(world);
+        let mut rec = VibrationRecord {
+            steps_per_cycle: 1.0 / (self.frequency * world.dt),
+            gamma: self.gamma(world.model.params.gravity),
+            ..Default::default()
+        };
+        let period = 1.0 / self.frequency;
+        let samples = self.samples_per_cycle.max(1) as u64;
+        let mut k = self.cycles_done(world);
+        if stops.contains(&k) {
+            at_stop(k, world);
+        }
+        while k < self.cycles {
+            for s in 1..=samples {
+                let target = t0 + (k as f64 + s as f64 / samples as f64) * period;
+                let n = ((target - world.time) / world.dt).round().max(0.0) as u64;
+                stepper.run(world, n);
+                let z = world
+                    .boundaries
+                    .iter()
+                    .find(|b| b.name == "bottom")
+                    .map_or(0.0, |b| b.motion.offset(world.time).z);
+                rec.time.push(world.time);
+                rec.cycle.push((world.time - t0) * self.frequency);
+                rec.container_z.push(z);
+                rec.kinetic_per_staple.push(kinetic_per_staple(world));
+                rec.bed_height.push(bed_height(world) - z);
+                let p = &world.particles;
+                let top = (0..p.len())
+                    .map(|i| p.position[i].z + p.radius[i])
+                    .fold(f64::MIN, f64::max);
+                rec.top.push(top - z);
+            }
+            k += 1;
+            if stops.contains(&k) {
+                at_stop(k, world);
+            }
+        }
+        rec
+    }
+}

@@ -1,0 +1,7 @@
+//! Stage tests on small scenes (tens of staples, seconds each).
+
+mod bed;
+mod hooking;
+mod pluviation;
+mod pull;
+mod vibration;
