@@ -2,16 +2,34 @@
 CARGO ?= cargo
 TANGLE := target/release/tangle
 
-.PHONY: all build test bench sweep lammps-golden fmt clean
+.PHONY: all build test bench sweep paper deps pyenv lammps-golden fmt clean
 
 all: build
 
-build:
+## deps: the system libraries a fresh machine lacks (HDF5 through apt when root).
+deps:
+	@if ! pkg-config --exists hdf5 2>/dev/null; then \
+	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
+	    echo "installing libhdf5-dev and pkg-config (apt)"; \
+	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends libhdf5-dev pkg-config >/dev/null; \
+	  else \
+	    echo "HDF5 is missing. Run: sudo apt-get install libhdf5-dev pkg-config"; exit 1; \
+	  fi; \
+	fi
+
+## pyenv: the Python venv (h5py, numpy) the schema and example tests use.
+pyenv: .venv/.stamp
+.venv/.stamp:
+	python3 -m venv .venv
+	.venv/bin/pip install -q h5py numpy
+	touch $@
+
+build: deps
 	$(CARGO) build --release
 
 ## make test: every unit, integration and doc test, optimised (the README's test command).
-test:
-	$(CARGO) test --release
+test: deps pyenv
+	TANGLE_PYTHON=$(CURDIR)/.venv/bin/python $(CARGO) test --release
 
 ## make bench: step-loop speed on settling and vibrating beds of 100 and 1000 staples.
 bench: build
@@ -24,11 +42,13 @@ bench: build
 	  done; \
 	done
 
-## make sweep: the default job. The checkpointed pipeline (issue 4) is not built yet.
+## make sweep: the default job, pipelines/quick.toml, into runs/quick/ (resumes if interrupted).
 sweep: build
-	@echo "make sweep: the pipeline (pluviate -> vibrate -> pull over a parameter grid) is not implemented yet;"
-	@echo "            see README.md 'Status'. The engine is usable through 'make test' and 'make bench'."
-	@exit 2
+	$(TANGLE) run pipelines/quick.toml
+
+## make paper: the paper's grid (months with the flexible model; resumable).
+paper: build
+	$(TANGLE) run pipelines/paper.toml
 
 ## make lammps-golden: regenerate tests/golden/ from LAMMPS (installs mpich and a venv).
 lammps-golden:

@@ -15,6 +15,7 @@
 pub mod bench;
 pub mod bond;
 pub mod boundary;
+pub mod checkpoint;
 pub mod contact;
 pub mod energy;
 pub mod geometry;
@@ -22,6 +23,7 @@ pub mod model;
 pub mod neighbor;
 pub mod output;
 pub mod parallel;
+pub mod pipeline;
 pub mod scene;
 pub mod stage;
 pub mod step;

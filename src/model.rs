@@ -108,7 +108,7 @@ impl ModelParams {
 }
 
 /// The resolved model shared by every force evaluation.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Model {
     /// The parameters it was resolved from.
     pub params: ModelParams,

@@ -16,6 +16,25 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Runs or resumes a pipeline (default: the embedded pipelines/quick.toml).
+    Run {
+        /// Pipeline file (TOML).
+        pipeline: Option<PathBuf>,
+        /// Output folder (default: `runs/<pipeline name>/`).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Jobs run at once (default: 1 per 2 cores; each job also uses every core for its steps).
+        #[arg(long)]
+        jobs: Option<usize>,
+    },
+    /// Shows each job's stages: done, partial, pending, stale.
+    Status {
+        /// Pipeline file (TOML).
+        pipeline: Option<PathBuf>,
+        /// Output folder (default: `runs/<pipeline name>/`).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Runs a scene file's pluviation → vibration → pull and writes series and states as CSV.
     Scene {
         /// The scene file (TOML; see `tangle::scene::file`).
@@ -77,6 +96,27 @@ fn main() {
     std::process::exit(code);
 }
 
+/// The default pipeline, built into the binary.
+const QUICK_PIPELINE: &str = include_str!("../../pipelines/quick.toml");
+
+fn load_pipeline(path: &Option<PathBuf>) -> anyhow::Result<tangle::pipeline::PipelineSpec> {
+    match path {
+        Some(p) => {
+            Ok(tangle::pipeline::PipelineSpec::load(p).map_err(|e| BadInput(e.to_string()))?)
+        }
+        None => {
+            let mut spec: tangle::pipeline::PipelineSpec = toml::from_str(QUICK_PIPELINE)
+                .map_err(|e| BadInput(format!("embedded quick.toml: {e}")))?;
+            if spec.name.is_empty() {
+                spec.name = "quick".into();
+            }
+            spec.normalise()
+                .map_err(|e| BadInput(format!("embedded quick.toml: {e}")))?;
+            Ok(spec)
+        }
+    }
+}
+
 fn run_scene(file: &Path, out: Option<PathBuf>) -> anyhow::Result<()> {
     let scene = SceneFile::load(file).map_err(|e| BadInput(e.to_string()))?;
     let stem = file
@@ -120,7 +160,8 @@ fn run_scene(file: &Path, out: Option<PathBuf>) -> anyhow::Result<()> {
     if scene.vibration.cycles > 0 {
         let t = Instant::now();
         let vib = scene.vibration;
-        let rec = vib.run(&mut world, &[], |_, _| {});
+        let mut rec = tangle::stage::VibrationRecord::default();
+        vib.run(&mut world, &mut rec, &[], |_, _, _| {});
         write_series_csv(
             &out.join("vibration.csv"),
             &[
@@ -180,6 +221,36 @@ fn run_scene(file: &Path, out: Option<PathBuf>) -> anyhow::Result<()> {
 
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
+        Command::Run {
+            pipeline,
+            out,
+            jobs,
+        } => {
+            let spec = load_pipeline(&pipeline)?;
+            let out = out.unwrap_or_else(|| Path::new("runs").join(&spec.name));
+            let jobs = jobs.unwrap_or_else(|| {
+                (std::thread::available_parallelism().map_or(1, |n| n.get()) / 2).max(1)
+            });
+            let t = Instant::now();
+            match tangle::pipeline::run(&spec, &out, jobs) {
+                Ok(0) => {}
+                Ok(n) => println!(
+                    "done: {n} stages in {:.1} s; results in {}",
+                    t.elapsed().as_secs_f64(),
+                    out.display()
+                ),
+                Err(tangle::pipeline::RunError::BadInput(m)) => return Err(BadInput(m).into()),
+                Err(e) => return Err(e.into()),
+            }
+        }
+        Command::Status { pipeline, out } => {
+            let spec = load_pipeline(&pipeline)?;
+            let out = out.unwrap_or_else(|| Path::new("runs").join(&spec.name));
+            println!("pipeline `{}` in {}", spec.name, out.display());
+            for line in tangle::pipeline::status(&spec, &out) {
+                println!("  {line}");
+            }
+        }
         Command::Scene { file, out } => run_scene(&file, out)?,
         Command::Bench {
             which:

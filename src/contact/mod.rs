@@ -38,7 +38,7 @@ pub struct ContactForce {
 }
 
 /// The full contact law with its precomputed coefficients.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ContactLaw {
     /// Coulomb friction coefficient μ (static = dynamic).
     pub friction: f64,

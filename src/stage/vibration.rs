@@ -103,26 +103,25 @@ impl Vibration {
         ((world.time - t0) * self.frequency + 1e-6).floor().max(0.0) as u64
     }
 
-    /// Vibrates `world` up to `self.cycles`, calling `at_stop(k, world)` on reaching each cycle
-    /// count k in `stops` (e.g. to checkpoint and branch into a pull).
+    /// Vibrates `world` up to `self.cycles`, appending to `rec`, and calls
+    /// `at_stop(k, world, rec)` on reaching each cycle count k in `stops` (to checkpoint, or to
+    /// branch into a pull). A world that is already vibrating resumes at the cycle it stands at.
     pub fn run(
         &self,
         world: &mut World,
+        rec: &mut VibrationRecord,
         stops: &[u64],
-        mut at_stop: impl FnMut(u64, &World),
-    ) -> VibrationRecord {
+        mut at_stop: impl FnMut(u64, &World, &VibrationRecord),
+    ) {
         let t0 = self.start(world);
         let mut stepper = Stepper::new(world);
-        let mut rec = VibrationRecord {
-            steps_per_cycle: 1.0 / (self.frequency * world.dt),
-            gamma: self.gamma(world.model.params.gravity),
-            ..Default::default()
-        };
+        rec.steps_per_cycle = 1.0 / (self.frequency * world.dt);
+        rec.gamma = self.gamma(world.model.params.gravity);
         let period = 1.0 / self.frequency;
         let samples = self.samples_per_cycle.max(1) as u64;
         let mut k = self.cycles_done(world);
         if stops.contains(&k) {
-            at_stop(k, world);
+            at_stop(k, world, rec);
         }
         while k < self.cycles {
             for s in 1..=samples {
@@ -147,9 +146,8 @@ impl Vibration {
             }
             k += 1;
             if stops.contains(&k) {
-                at_stop(k, world);
+                at_stop(k, world, rec);
             }
         }
-        rec
     }
 }

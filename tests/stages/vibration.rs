@@ -14,7 +14,8 @@ fn container_moves_with_prescribed_amplitude_and_frequency_and_keeps_the_staples
         ..Default::default()
     };
     let mut stops = Vec::new();
-    let rec = vib.run(&mut w, &[1, 3], |k, w| stops.push((k, w.time)));
+    let mut rec = tangle::stage::VibrationRecord::default();
+    vib.run(&mut w, &mut rec, &[1, 3], |k, w, _| stops.push((k, w.time)));
     println!(
         "Γ = {:.2}, {:.0} steps per cycle",
         rec.gamma, rec.steps_per_cycle

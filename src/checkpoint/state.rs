@@ -1,0 +1,557 @@
+//! Writing and reading one state file.
+
+use super::{CheckpointError, SCHEMA_VERSION};
+use crate::bond::{Bond, BondStiffness};
+use crate::boundary::Boundary;
+use crate::geometry::StapleShape;
+use crate::model::Model;
+use crate::world::{ContactStore, Particles, Staples, WALL_SLOTS, WallSlot, World};
+use hdf5::types::VarLenUnicode;
+use hdf5::{Group, H5Type};
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+use ndarray::{Array1, Array2};
+use std::path::Path;
+
+/// What a state file says about where it stands in the protocol.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StateMeta {
+    /// Stage that produced it: `pluviation`, `vibration`, `vibration_checkpoint`, `pull`, `pull_snapshot`.
+    pub stage: String,
+    /// Crown–leg angle of the job, degrees.
+    pub theta_deg: f64,
+    /// Realisation seed of the job.
+    pub seed: u64,
+    /// Vibration cycles applied to this state.
+    pub cycles: u64,
+    /// Normalised pull extension u/L (0 outside the pull).
+    pub extension_ratio: f64,
+    /// The job's resolved configuration (JSON).
+    pub config: String,
+    /// Hash of the configuration that determines this stage's result.
+    pub config_hash: String,
+}
+
+/// A named group of equally long 1-D series with units.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Series {
+    /// Group name (`pluviation`, `vibration`, `pull`).
+    pub group: String,
+    /// (dataset name, units, values).
+    pub columns: Vec<(String, String, Vec<f64>)>,
+}
+
+impl Series {
+    /// The column called `name`, if present.
+    pub fn column(&self, name: &str) -> Option<&[f64]> {
+        self.columns
+            .iter()
+            .find(|c| c.0 == name)
+            .map(|c| c.2.as_slice())
+    }
+}
+
+/// Everything read back from a state file.
+#[derive(Debug, Clone)]
+pub struct StateFile {
+    /// The world, ready to step on bit-identically.
+    pub world: World,
+    /// Where it stands.
+    pub meta: StateMeta,
+    /// Its series.
+    pub series: Vec<Series>,
+}
+
+fn h5err(path: &Path) -> impl Fn(hdf5::Error) -> CheckpointError + '_ {
+    move |e| CheckpointError::Hdf5 {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    }
+}
+
+fn vls(s: &str) -> VarLenUnicode {
+    s.parse().expect("strings without NUL")
+}
+
+fn attr_str(loc: &hdf5::Location, name: &str, value: &str) -> hdf5::Result<()> {
+    loc.new_attr::<VarLenUnicode>()
+        .create(name)?
+        .write_scalar(&vls(value))
+}
+
+fn attr_num<T: H5Type>(loc: &hdf5::Location, name: &str, value: T) -> hdf5::Result<()> {
+    loc.new_attr::<T>().create(name)?.write_scalar(&value)
+}
+
+fn ds1<T: H5Type + Clone>(g: &Group, name: &str, data: &[T], units: &str) -> hdf5::Result<()> {
+    let arr = Array1::from_iter(data.iter().cloned());
+    let ds = g.new_dataset_builder().with_data(&arr).create(name)?;
+    attr_str(&ds, "units", units)
+}
+
+fn ds2(
+    g: &Group,
+    name: &str,
+    rows: usize,
+    cols: usize,
+    flat: Vec<f64>,
+    units: &str,
+) -> hdf5::Result<()> {
+    let arr = Array2::from_shape_vec((rows, cols), flat).expect("shape matches");
+    let ds = g.new_dataset_builder().with_data(&arr).create(name)?;
+    attr_str(&ds, "units", units)
+}
+
+fn vec3s(g: &Group, name: &str, v: &[Vector3<f64>], units: &str) -> hdf5::Result<()> {
+    ds2(
+        g,
+        name,
+        v.len(),
+        3,
+        v.iter().flat_map(|x| [x.x, x.y, x.z]).collect(),
+        units,
+    )
+}
+
+fn quats(g: &Group, name: &str, q: &[UnitQuaternion<f64>]) -> hdf5::Result<()> {
+    ds2(
+        g,
+        name,
+        q.len(),
+        4,
+        q.iter().flat_map(|q| [q.w, q.i, q.j, q.k]).collect(),
+        "1",
+    )
+}
+
+/// Writes `world` with `meta` and `series` to `path` atomically (temporary file, sync, rename).
+pub fn write_state(
+    path: &Path,
+    world: &World,
+    meta: &StateMeta,
+    series: &[Series],
+) -> Result<(), CheckpointError> {
+    let tmp = path.with_extension("h5.tmp");
+    let _ = std::fs::remove_file(&tmp);
+    write_file(&tmp, world, meta, series).map_err(h5err(path))?;
+    let io = |source| CheckpointError::Io {
+        path: path.display().to_string(),
+        source,
+    };
+    std::fs::File::open(&tmp)
+        .and_then(|f| f.sync_all())
+        .map_err(io)?;
+    std::fs::rename(&tmp, path).map_err(io)?;
+    if let Some(dir) = path.parent() {
+        // Make the rename itself durable.
+        let _ = std::fs::File::open(dir).and_then(|d| d.sync_all());
+    }
+    Ok(())
+}
+
+fn write_file(path: &Path, w: &World, meta: &StateMeta, series: &[Series]) -> hdf5::Result<()> {
+    let f = hdf5::File::create(path)?;
+    attr_num(&f, "schema_version", SCHEMA_VERSION)?;
+    attr_str(&f, "stage", &meta.stage)?;
+    attr_num(&f, "theta_deg", meta.theta_deg)?;
+    attr_num(&f, "seed", meta.seed)?;
+    attr_num(&f, "cycles", meta.cycles)?;
+    attr_num(&f, "extension_ratio", meta.extension_ratio)?;
+    attr_num(&f, "step", w.step)?;
+    attr_num(&f, "time", w.time)?;
+    attr_num(&f, "dt", w.dt)?;
+    attr_num(&f, "skin", w.skin)?;
+    attr_num(&f, "drag", w.drag)?;
+    attr_num(&f, "max_bond_strain", w.max_bond_strain)?;
+    attr_num(&f, "forces_current", w.forces_current as u8)?;
+    attr_str(&f, "config", &meta.config)?;
+    attr_str(&f, "config_hash", &meta.config_hash)?;
+    attr_str(
+        &f,
+        "model",
+        &serde_json::to_string(&w.model).expect("model serialises"),
+    )?;
+
+    let p = &w.particles;
+    let g = f.create_group("particles")?;
+    vec3s(&g, "position", &p.position, "m")?;
+    vec3s(&g, "velocity", &p.velocity, "m/s")?;
+    quats(&g, "orientation", &p.orientation)?;
+    vec3s(&g, "angular_velocity", &p.angular_velocity, "rad/s")?;
+    ds1(&g, "radius", &p.radius, "m")?;
+    ds1(&g, "mass", &p.mass, "kg")?;
+    ds1(&g, "inertia", &p.inertia, "kg m^2")?;
+    ds1(&g, "staple", &p.staple, "1")?;
+    ds1(&g, "id", &(0..p.len() as u32).collect::<Vec<_>>(), "1")?;
+    ds1(
+        &g,
+        "frozen",
+        &p.frozen.iter().map(|&b| b as u8).collect::<Vec<_>>(),
+        "1",
+    )?;
+    vec3s(&g, "external_force", &p.external_force, "N")?;
+    vec3s(&g, "external_torque", &p.external_torque, "N m")?;
+    vec3s(&g, "force", &w.force, "N")?;
+    vec3s(&g, "torque", &w.torque, "N m")?;
+
+    let g = f.create_group("staples")?;
+    ds1(&g, "first_sphere", &w.staples.first_sphere, "1")?;
+    ds1(&g, "shape", &w.staples.shape, "1")?;
+    attr_str(
+        &g,
+        "shapes",
+        &serde_json::to_string(&w.staples.shapes).expect("shapes serialise"),
+    )?;
+
+    let b = &w.bonds;
+    let g = f.create_group("bonds")?;
+    ds1(&g, "i", &b.iter().map(|b| b.i).collect::<Vec<_>>(), "1")?;
+    ds1(&g, "j", &b.iter().map(|b| b.j).collect::<Vec<_>>(), "1")?;
+    ds1(
+        &g,
+        "rest_length",
+        &b.iter().map(|b| b.rest_length).collect::<Vec<_>>(),
+        "m",
+    )?;
+    vec3s(
+        &g,
+        "rest_dir_i",
+        &b.iter().map(|b| b.rest_dir_i).collect::<Vec<_>>(),
+        "1",
+    )?;
+    vec3s(
+        &g,
+        "rest_dir_j",
+        &b.iter().map(|b| b.rest_dir_j).collect::<Vec<_>>(),
+        "1",
+    )?;
+    quats(
+        &g,
+        "rest_relative",
+        &b.iter().map(|b| b.rest_relative).collect::<Vec<_>>(),
+    )?;
+    let k4 = |k: &BondStiffness| [k.axial, k.shear, k.bending, k.torsion];
+    ds2(
+        &g,
+        "stiffness",
+        b.len(),
+        4,
+        b.iter().flat_map(|b| k4(&b.stiffness)).collect(),
+        "N/m N/m N m/rad N m/rad",
+    )?;
+    ds2(
+        &g,
+        "damping",
+        b.len(),
+        4,
+        b.iter().flat_map(|b| k4(&b.damping)).collect(),
+        "kg/s kg/s N m s/rad N m s/rad",
+    )?;
+
+    let c = &w.contacts;
+    let g = f.create_group("contacts")?;
+    ds1(&g, "first", &c.first, "1")?;
+    ds1(&g, "partner", &c.partner, "1")?;
+    vec3s(&g, "shear", &c.shear, "m")?;
+
+    let g = f.create_group("walls")?;
+    let n = p.len();
+    let slots: Vec<u32> = w
+        .wall_contacts
+        .iter()
+        .flat_map(|s| s.iter().map(|x| x.boundary))
+        .collect();
+    let arr = Array2::from_shape_vec((n, WALL_SLOTS), slots).expect("shape");
+    let ds = g
+        .new_dataset_builder()
+        .with_data(&arr)
+        .create("slot_boundary")?;
+    attr_str(&ds, "units", "1")?;
+    let shear: Vec<Vector3<f64>> = w
+        .wall_contacts
+        .iter()
+        .flat_map(|s| s.iter().map(|x| x.shear))
+        .collect();
+    vec3s(&g, "slot_shear", &shear, "m")?;
+
+    let g = f.create_group("boundaries")?;
+    attr_str(
+        &g,
+        "definition",
+        &serde_json::to_string(&w.boundaries).expect("boundaries serialise"),
+    )?;
+    vec3s(&g, "force", &w.boundary_force, "N")?;
+    let names: Vec<VarLenUnicode> = w.boundaries.iter().map(|b| vls(&b.name)).collect();
+    g.new_dataset_builder()
+        .with_data(&Array1::from(names))
+        .create("name")?;
+
+    for s in series {
+        let g = f.create_group(&s.group)?;
+        for (name, units, values) in &s.columns {
+            ds1(&g, name, values, units)?;
+        }
+    }
+    // Last: a reader that finds this knows everything above was written.
+    attr_num(&f, "complete", 1u8)?;
+    f.flush()?;
+    Ok(())
+}
+
+fn read_vec3(g: &Group, name: &str) -> hdf5::Result<Vec<Vector3<f64>>> {
+    let a = g.dataset(name)?.read_2d::<f64>()?;
+    Ok(a.rows()
+        .into_iter()
+        .map(|r| Vector3::new(r[0], r[1], r[2]))
+        .collect())
+}
+
+fn read_quat(g: &Group, name: &str) -> hdf5::Result<Vec<UnitQuaternion<f64>>> {
+    let a = g.dataset(name)?.read_2d::<f64>()?;
+    // Stored normalised; wrap without renormalising so the bits round-trip.
+    Ok(a.rows()
+        .into_iter()
+        .map(|r| UnitQuaternion::new_unchecked(Quaternion::new(r[0], r[1], r[2], r[3])))
+        .collect())
+}
+
+fn read_1<T: H5Type>(g: &Group, name: &str) -> hdf5::Result<Vec<T>> {
+    g.dataset(name)?.read_raw::<T>()
+}
+
+fn read_attr_str(loc: &hdf5::Location, name: &str) -> hdf5::Result<String> {
+    Ok(loc
+        .attr(name)?
+        .read_scalar::<VarLenUnicode>()?
+        .as_str()
+        .to_string())
+}
+
+/// Reads a state file, rejecting incomplete files and other schema versions.
+pub fn read_state(path: &Path) -> Result<StateFile, CheckpointError> {
+    let invalid = |message: String| CheckpointError::Invalid {
+        path: path.display().to_string(),
+        message,
+    };
+    let f = hdf5::File::open(path).map_err(h5err(path))?;
+    let complete = f
+        .attr("complete")
+        .and_then(|a| a.read_scalar::<u8>())
+        .unwrap_or(0);
+    if complete != 1 {
+        return Err(invalid("incomplete state file (no `complete` attribute): it was being written when the run stopped".into()));
+    }
+    let version = f
+        .attr("schema_version")
+        .and_then(|a| a.read_scalar::<u32>())
+        .map_err(h5err(path))?;
+    if version != SCHEMA_VERSION {
+        return Err(invalid(format!(
+            "schema_version {version}, this tangle reads {SCHEMA_VERSION}: rerun the stage with this version or use the tangle that wrote it"
+        )));
+    }
+    read_body(&f)
+        .map_err(h5err(path))
+        .and_then(|r| r.map_err(invalid))
+}
+
+type Body = Result<StateFile, String>;
+
+fn read_body(f: &hdf5::File) -> hdf5::Result<Body> {
+    let num = |name: &str| -> hdf5::Result<f64> { f.attr(name)?.read_scalar::<f64>() };
+    let int = |name: &str| -> hdf5::Result<u64> { f.attr(name)?.read_scalar::<u64>() };
+    let model: Model = match serde_json::from_str(&read_attr_str(f, "model")?) {
+        Ok(m) => m,
+        Err(e) => return Ok(Err(format!("attribute `model` does not parse: {e}"))),
+    };
+    let meta = StateMeta {
+        stage: read_attr_str(f, "stage")?,
+        theta_deg: num("theta_deg")?,
+        seed: int("seed")?,
+        cycles: int("cycles")?,
+        extension_ratio: num("extension_ratio")?,
+        config: read_attr_str(f, "config")?,
+        config_hash: read_attr_str(f, "config_hash")?,
+    };
+    let g = f.group("particles")?;
+    let frozen: Vec<u8> = read_1(&g, "frozen")?;
+    let particles = Particles {
+        position: read_vec3(&g, "position")?,
+        velocity: read_vec3(&g, "velocity")?,
+        orientation: read_quat(&g, "orientation")?,
+        angular_velocity: read_vec3(&g, "angular_velocity")?,
+        radius: read_1(&g, "radius")?,
+        mass: read_1(&g, "mass")?,
+        inertia: read_1(&g, "inertia")?,
+        staple: read_1(&g, "staple")?,
+        frozen: frozen.iter().map(|&b| b != 0).collect(),
+        external_force: read_vec3(&g, "external_force")?,
+        external_torque: read_vec3(&g, "external_torque")?,
+    };
+    let force = read_vec3(&g, "force")?;
+    let torque = read_vec3(&g, "torque")?;
+    let n = particles.len();
+
+    let g = f.group("staples")?;
+    let shapes: Vec<StapleShape> = match serde_json::from_str(&read_attr_str(&g, "shapes")?) {
+        Ok(s) => s,
+        Err(e) => {
+            return Ok(Err(format!(
+                "attribute `staples.shapes` does not parse: {e}"
+            )));
+        }
+    };
+    let staples = Staples {
+        first_sphere: read_1(&g, "first_sphere")?,
+        shape: read_1(&g, "shape")?,
+        shapes,
+    };
+
+    let g = f.group("bonds")?;
+    let (bi, bj): (Vec<u32>, Vec<u32>) = (read_1(&g, "i")?, read_1(&g, "j")?);
+    let rest: Vec<f64> = read_1(&g, "rest_length")?;
+    let (di, dj) = (read_vec3(&g, "rest_dir_i")?, read_vec3(&g, "rest_dir_j")?);
+    let rel = read_quat(&g, "rest_relative")?;
+    let k = g.dataset("stiffness")?.read_2d::<f64>()?;
+    let c = g.dataset("damping")?.read_2d::<f64>()?;
+    let k4 = |a: &Array2<f64>, r: usize| BondStiffness {
+        axial: a[[r, 0]],
+        shear: a[[r, 1]],
+        bending: a[[r, 2]],
+        torsion: a[[r, 3]],
+    };
+    let bonds: Vec<Bond> = (0..bi.len())
+        .map(|r| Bond {
+            i: bi[r],
+            j: bj[r],
+            rest_length: rest[r],
+            rest_dir_i: di[r],
+            rest_dir_j: dj[r],
+            rest_relative: rel[r],
+            stiffness: k4(&k, r),
+            damping: k4(&c, r),
+        })
+        .collect();
+
+    let g = f.group("contacts")?;
+    let contacts = ContactStore {
+        first: read_1(&g, "first")?,
+        partner: read_1(&g, "partner")?,
+        shear: read_vec3(&g, "shear")?,
+    };
+
+    let g = f.group("walls")?;
+    let slot_b = g.dataset("slot_boundary")?.read_2d::<u32>()?;
+    let slot_s = read_vec3(&g, "slot_shear")?;
+    if slot_b.nrows() != n || slot_s.len() != n * WALL_SLOTS {
+        return Ok(Err("walls/slot_* do not match the sphere count".into()));
+    }
+    let wall_contacts = (0..n)
+        .map(|i| {
+            std::array::from_fn(|s| WallSlot {
+                boundary: slot_b[[i, s]],
+                shear: slot_s[i * WALL_SLOTS + s],
+            })
+        })
+        .collect();
+
+    let g = f.group("boundaries")?;
+    let boundaries: Vec<Boundary> = match serde_json::from_str(&read_attr_str(&g, "definition")?) {
+        Ok(b) => b,
+        Err(e) => {
+            return Ok(Err(format!(
+                "attribute `boundaries.definition` does not parse: {e}"
+            )));
+        }
+    };
+    let boundary_force = read_vec3(&g, "force")?;
+
+    let mut series = Vec::new();
+    for group in ["pluviation", "vibration", "pull"] {
+        if f.link_exists(group) {
+            let g = f.group(group)?;
+            let mut s = Series {
+                group: group.into(),
+                columns: Vec::new(),
+            };
+            for name in g.member_names()? {
+                let ds = g.dataset(&name)?;
+                let units = ds
+                    .attr("units")
+                    .and_then(|a| a.read_scalar::<VarLenUnicode>())
+                    .map(|u| u.as_str().to_string())
+                    .unwrap_or_default();
+                s.columns.push((name, units, ds.read_raw::<f64>()?));
+            }
+            series.push(s);
+        }
+    }
+    if particles.velocity.len() != n
+        || force.len() != n
+        || staples.first_sphere.last().copied().unwrap_or(0) as usize != n
+    {
+        return Ok(Err("particle datasets have inconsistent lengths".into()));
+    }
+    let world = World {
+        model,
+        particles,
+        staples,
+        bonds,
+        boundaries,
+        contacts,
+        wall_contacts,
+        boundary_force,
+        force,
+        torque,
+        forces_current: f.attr("forces_current")?.read_scalar::<u8>()? != 0,
+        dt: num("dt")?,
+        skin: num("skin")?,
+        drag: num("drag")?,
+        time: num("time")?,
+        step: int("step")?,
+        max_bond_strain: num("max_bond_strain")?,
+    };
+    Ok(Ok(StateFile {
+        world,
+        meta,
+        series,
+    }))
+}
+
+/// Reads only the root attributes of a state file (cheap validity and identity check).
+pub fn read_meta(path: &Path) -> Result<StateMeta, CheckpointError> {
+    let invalid = |message: String| CheckpointError::Invalid {
+        path: path.display().to_string(),
+        message,
+    };
+    let f = hdf5::File::open(path).map_err(h5err(path))?;
+    let complete = f
+        .attr("complete")
+        .and_then(|a| a.read_scalar::<u8>())
+        .unwrap_or(0);
+    if complete != 1 {
+        return Err(invalid(
+            "incomplete state file (no `complete` attribute)".into(),
+        ));
+    }
+    let version = f
+        .attr("schema_version")
+        .and_then(|a| a.read_scalar::<u32>())
+        .map_err(h5err(path))?;
+    if version != SCHEMA_VERSION {
+        return Err(invalid(format!(
+            "schema_version {version}, this tangle reads {SCHEMA_VERSION}"
+        )));
+    }
+    let read = || -> hdf5::Result<StateMeta> {
+        Ok(StateMeta {
+            stage: read_attr_str(&f, "stage")?,
+            theta_deg: f.attr("theta_deg")?.read_scalar()?,
+            seed: f.attr("seed")?.read_scalar()?,
+            cycles: f.attr("cycles")?.read_scalar()?,
+            extension_ratio: f.attr("extension_ratio")?.read_scalar()?,
+            config: read_attr_str(&f, "config")?,
+            config_hash: read_attr_str(&f, "config_hash")?,
+        })
+    };
+    read().map_err(h5err(path))
+}

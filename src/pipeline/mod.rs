@@ -1,0 +1,13 @@
+//! The checkpointed batch pipeline: a grid (θ × N × seed) expanded into pluviate → vibrate → pull
+//! jobs whose every state is an HDF5 file; runs resume from the latest valid file.
+//!
+//! A stage is done when its output file exists, is complete, has this schema version and carries
+//! the hash of the configuration that determines it (signac-style identity). Data walks one way:
+//! pipeline file → [`spec::PipelineSpec`] → [`job::Chain`]s → [`runner`] → files.
+
+pub mod job;
+pub mod runner;
+pub mod spec;
+
+pub use runner::{RunError, run, status};
+pub use spec::{PipelineError, PipelineSpec};

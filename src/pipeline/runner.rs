@@ -1,0 +1,544 @@
+//! Running and inspecting a pipeline: a small dependency scheduler over the chains' jobs.
+//!
+//! Before anything runs, every existing output is checked: a file that does not open or is
+//! incomplete is renamed `<file>.corrupt` (set aside, not deleted) and one made with another
+//! configuration is *stale*; either makes the run stop with a bad-input error, computing nothing.
+//! Jobs whose inputs exist run on `jobs` worker threads; a failed job only stops its dependants.
+
+use super::job::Chain;
+use super::spec::PipelineSpec;
+use crate::checkpoint::{CheckpointError, Series, StateMeta, read_meta, read_state, write_state};
+use crate::stage::{PluviationRecord, PullRecord, VibrationRecord};
+use crate::{Model, World};
+use std::path::{Path, PathBuf};
+use std::sync::{Condvar, Mutex};
+use std::time::Instant;
+
+/// Why a run stopped.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// Bad input or unusable existing files (exit code 2); nothing was computed.
+    #[error("{0}")]
+    BadInput(String),
+    /// Some jobs failed (exit code 1); the others completed.
+    #[error("{0}")]
+    Failed(String),
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Kind {
+    Pluviate,
+    Vibrate,
+    Pull(u64),
+}
+
+#[derive(Debug, Clone, PartialEq)]
+enum State {
+    Pending,
+    Running,
+    Done,
+    Failed(String),
+    Skipped,
+}
+
+#[derive(Debug)]
+struct Job {
+    chain: usize,
+    kind: Kind,
+    deps: Vec<usize>,
+    state: State,
+}
+
+/// What a file on disk means for its stage.
+#[derive(Debug, Clone, PartialEq)]
+pub enum FileStatus {
+    /// Absent.
+    Missing,
+    /// Complete and made with this configuration.
+    Valid(StateMeta),
+    /// Complete but made with another configuration.
+    Stale,
+    /// Does not open, incomplete, or another schema version.
+    Corrupt(String),
+}
+
+fn probe(path: &Path, hash: &str) -> FileStatus {
+    if !path.exists() {
+        return FileStatus::Missing;
+    }
+    match read_meta(path) {
+        Ok(m) if m.config_hash == hash => FileStatus::Valid(m),
+        Ok(_) => FileStatus::Stale,
+        Err(e) => FileStatus::Corrupt(e.to_string()),
+    }
+}
+
+fn ckerr(e: CheckpointError) -> String {
+    e.to_string()
+}
+
+fn meta(chain: &Chain, stage: &str, cycles: u64, ratio: f64, hash: String) -> StateMeta {
+    StateMeta {
+        stage: stage.into(),
+        theta_deg: chain.theta_deg,
+        seed: chain.seed,
+        cycles,
+        extension_ratio: ratio,
+        config: chain.config_json(),
+        config_hash: hash,
+    }
+}
+
+fn col(name: &str, units: &str, v: &[f64]) -> (String, String, Vec<f64>) {
+    (name.into(), units.into(), v.to_vec())
+}
+
+fn pluviation_series(r: &PluviationRecord) -> Series {
+    Series {
+        group: "pluviation".into(),
+        columns: vec![
+            col("time", "s", &r.settle.time),
+            col("kinetic_per_staple", "J", &r.settle.kinetic_per_staple),
+            col("bed_height", "m", &r.settle.bed_height),
+            col("final_bed_height", "m", &[r.bed_height]),
+            col("packing_fraction", "1", &[r.packing_fraction]),
+        ],
+    }
+}
+
+fn vibration_series(r: &VibrationRecord) -> Series {
+    Series {
+        group: "vibration".into(),
+        columns: vec![
+            col("time", "s", &r.time),
+            col("cycle", "1", &r.cycle),
+            col("container_z", "m", &r.container_z),
+            col("kinetic_per_staple", "J", &r.kinetic_per_staple),
+            col("bed_height", "m", &r.bed_height),
+            col("top", "m", &r.top),
+        ],
+    }
+}
+
+fn vibration_record(series: &[Series]) -> VibrationRecord {
+    let Some(s) = series.iter().find(|s| s.group == "vibration") else {
+        return VibrationRecord::default();
+    };
+    let get = |n: &str| s.column(n).map(|c| c.to_vec()).unwrap_or_default();
+    VibrationRecord {
+        time: get("time"),
+        cycle: get("cycle"),
+        container_z: get("container_z"),
+        kinetic_per_staple: get("kinetic_per_staple"),
+        bed_height: get("bed_height"),
+        top: get("top"),
+        ..Default::default()
+    }
+}
+
+fn pull_series(r: &PullRecord) -> Series {
+    Series {
+        group: "pull".into(),
+        columns: vec![
+            col("time", "s", &r.time),
+            col("extension", "m", &r.extension),
+            col("extension_ratio", "1", &r.extension_ratio),
+            col("force_left", "N", &r.force_left),
+            col("force_right", "N", &r.force_right),
+            col("force", "N", &r.force),
+            col("separation", "m", &[r.separation]),
+            col("speed", "m/s", &[r.speed]),
+        ],
+    }
+}
+
+fn say(chain: &Chain, msg: &str) {
+    println!("[{}] {msg}", chain.label());
+}
+
+fn run_pluviation(chain: &Chain) -> Result<(), String> {
+    let t = Instant::now();
+    let model = Model::new(chain.model, chain.pluviation.staple).map_err(|e| e.to_string())?;
+    let mut world = chain.pluviation.build(model).map_err(|e| e.to_string())?;
+    say(
+        chain,
+        &format!(
+            "pluviation: {} staples, {} spheres",
+            world.staples.len(),
+            world.particles.len()
+        ),
+    );
+    let rec = chain
+        .pluviation
+        .settle(&mut world)
+        .map_err(|e| e.to_string())?;
+    let m = meta(chain, "pluviation", 0, 0.0, chain.pluviation_hash());
+    write_state(
+        &chain.pluviation_file(),
+        &world,
+        &m,
+        &[pluviation_series(&rec)],
+    )
+    .map_err(ckerr)?;
+    say(
+        chain,
+        &format!(
+            "pluviation done in {:.1} s: packing fraction {:.3}, bed height {:.2} mm",
+            t.elapsed().as_secs_f64(),
+            rec.packing_fraction,
+            rec.bed_height * 1e3
+        ),
+    );
+    Ok(())
+}
+
+fn run_vibration(chain: &Chain, policy: &super::spec::CheckpointPolicy) -> Result<(), String> {
+    let hash = chain.vibration_hash();
+    let todo: Vec<u64> = chain
+        .cycles
+        .iter()
+        .copied()
+        .filter(|&n| probe(&chain.vibration_file(n), &hash) == FileStatus::Missing)
+        .collect();
+    // Start from the most advanced valid state not past the first missing N: the checkpoint, a
+    // kept N, or the pluviation (states are deterministic, so starting earlier reproduces the
+    // later ones bit for bit).
+    let first_missing = todo.first().copied().unwrap_or(u64::MAX);
+    let mut start: (u64, PathBuf) = (0, chain.pluviation_file());
+    let mut candidates: Vec<PathBuf> = chain
+        .cycles
+        .iter()
+        .map(|&n| chain.vibration_file(n))
+        .collect();
+    candidates.push(chain.vibration_checkpoint());
+    for p in candidates {
+        if let FileStatus::Valid(m) = probe(&p, &hash) {
+            if m.cycles >= start.0 && m.cycles <= first_missing {
+                start = (m.cycles, p);
+            }
+        }
+    }
+    let file = read_state(&start.1).map_err(ckerr)?;
+    let mut world = file.world;
+    let mut rec = vibration_record(&file.series);
+    let max = chain.vibration.cycles;
+    say(
+        chain,
+        &format!(
+            "vibration: from cycle {} ({}) to {max}",
+            start.0,
+            start.1.display()
+        ),
+    );
+    let t = Instant::now();
+    let mut last_ck = Instant::now();
+    let mut last_say = Instant::now();
+    let mut failure: Option<String> = None;
+    let stops: Vec<u64> = (start.0..=max).collect();
+    chain
+        .vibration
+        .run(&mut world, &mut rec, &stops, |k, w, rec| {
+            if failure.is_some() {
+                return;
+            }
+            let series = [vibration_series(rec)];
+            if todo.contains(&k) {
+                let m = meta(chain, "vibration", k, 0.0, hash.clone());
+                if let Err(e) = write_state(&chain.vibration_file(k), w, &m, &series) {
+                    failure = Some(ckerr(e));
+                }
+            }
+            let due = k > start.0
+                && (k % policy.every_cycles == 0
+                    || last_ck.elapsed().as_secs_f64() > policy.every_seconds);
+            if due && k < max {
+                let m = meta(chain, "vibration_checkpoint", k, 0.0, hash.clone());
+                if let Err(e) = write_state(&chain.vibration_checkpoint(), w, &m, &series) {
+                    failure = Some(ckerr(e));
+                }
+                last_ck = Instant::now();
+            }
+            if last_say.elapsed().as_secs_f64() > 10.0 || k == max {
+                let done = (k - start.0) as f64;
+                let left = (max - k) as f64;
+                let eta = if done > 0.0 {
+                    t.elapsed().as_secs_f64() / done * left
+                } else {
+                    f64::NAN
+                };
+                say(
+                    chain,
+                    &format!(
+                        "vibration: cycle {k}/{max}, {:.0} s elapsed, ETA {eta:.0} s",
+                        t.elapsed().as_secs_f64()
+                    ),
+                );
+                last_say = Instant::now();
+            }
+        });
+    if let Some(e) = failure {
+        return Err(e);
+    }
+    let _ = std::fs::remove_file(chain.vibration_checkpoint());
+    Ok(())
+}
+
+fn run_pull(chain: &Chain, n: u64) -> Result<(), String> {
+    let t = Instant::now();
+    let file = read_state(&chain.vibration_file(n)).map_err(ckerr)?;
+    let mut world: World = file.world;
+    let hash = chain.pull_hash();
+    let mut failure: Option<String> = None;
+    say(chain, &format!("pull from N = {n}"));
+    let rec = chain.pull.run(&mut world, |ratio, w| {
+        let m = meta(chain, "pull_snapshot", n, ratio, hash.clone());
+        if let Err(e) = write_state(&chain.pull_snapshot_file(n, ratio), w, &m, &[]) {
+            failure.get_or_insert(ckerr(e));
+        }
+    });
+    if let Some(e) = failure {
+        return Err(e);
+    }
+    let ratio = rec.extension_ratio.last().copied().unwrap_or(0.0);
+    let m = meta(chain, "pull", n, ratio, hash);
+    write_state(&chain.pull_file(n), &world, &m, &[pull_series(&rec)]).map_err(ckerr)?;
+    let fmax = rec.force.iter().cloned().fold(0.0, f64::max);
+    say(
+        chain,
+        &format!(
+            "pull from N = {n} done in {:.1} s: peak force {fmax:.3e} N",
+            t.elapsed().as_secs_f64()
+        ),
+    );
+    Ok(())
+}
+
+/// Every output of a chain with the hash it must carry.
+fn outputs(chain: &Chain) -> Vec<(PathBuf, String)> {
+    let mut v = vec![(chain.pluviation_file(), chain.pluviation_hash())];
+    for &n in &chain.cycles {
+        v.push((chain.vibration_file(n), chain.vibration_hash()));
+        v.push((chain.pull_file(n), chain.pull_hash()));
+    }
+    v.push((chain.vibration_checkpoint(), chain.vibration_hash()));
+    v
+}
+
+/// Checks existing files; sets corrupt ones aside. Returns the problems found.
+fn preflight(chains: &[Chain]) -> Vec<String> {
+    let mut problems = Vec::new();
+    for c in chains {
+        for (path, hash) in outputs(c) {
+            match probe(&path, &hash) {
+                FileStatus::Stale => problems.push(format!(
+                    "{}: stale (made with another configuration); move it away or choose another --out",
+                    path.display()
+                )),
+                FileStatus::Corrupt(why) => {
+                    let aside = path.with_extension("h5.corrupt");
+                    let moved = std::fs::rename(&path, &aside).is_ok();
+                    problems.push(format!(
+                        "{why}{}",
+                        if moved { format!(" — set aside as {}; rerun to recompute it", aside.display()) } else { String::new() }
+                    ));
+                }
+                _ => {}
+            }
+        }
+    }
+    problems
+}
+
+/// Runs (or resumes) everything; returns the number of jobs executed.
+pub fn run(spec: &PipelineSpec, out: &Path, jobs: usize) -> Result<usize, RunError> {
+    std::fs::create_dir_all(out)
+        .map_err(|e| RunError::BadInput(format!("{}: cannot create: {e}", out.display())))?;
+    let chains = Chain::expand(spec, out);
+    let problems = preflight(&chains);
+    if !problems.is_empty() {
+        return Err(RunError::BadInput(problems.join("\n")));
+    }
+    for c in &chains {
+        std::fs::create_dir_all(&c.dir)
+            .map_err(|e| RunError::Failed(format!("{}: {e}", c.dir.display())))?;
+    }
+    let mut list: Vec<Job> = Vec::new();
+    for (ci, c) in chains.iter().enumerate() {
+        let pluv_done = matches!(
+            probe(&c.pluviation_file(), &c.pluviation_hash()),
+            FileStatus::Valid(_)
+        );
+        let vib_done = c.cycles.iter().all(|&n| {
+            matches!(
+                probe(&c.vibration_file(n), &c.vibration_hash()),
+                FileStatus::Valid(_)
+            )
+        });
+        let p = list.len();
+        list.push(Job {
+            chain: ci,
+            kind: Kind::Pluviate,
+            deps: vec![],
+            state: if pluv_done || vib_done {
+                State::Done
+            } else {
+                State::Pending
+            },
+        });
+        let v = list.len();
+        list.push(Job {
+            chain: ci,
+            kind: Kind::Vibrate,
+            deps: vec![p],
+            state: if vib_done {
+                State::Done
+            } else {
+                State::Pending
+            },
+        });
+        for &n in &c.cycles {
+            let done = matches!(probe(&c.pull_file(n), &c.pull_hash()), FileStatus::Valid(_));
+            list.push(Job {
+                chain: ci,
+                kind: Kind::Pull(n),
+                deps: vec![v],
+                state: if done { State::Done } else { State::Pending },
+            });
+        }
+    }
+    let pending = list.iter().filter(|j| j.state == State::Pending).count();
+    if pending == 0 {
+        println!(
+            "nothing to do: all {} stages of `{}` are up to date in {}",
+            list.len(),
+            spec.name,
+            out.display()
+        );
+        return Ok(0);
+    }
+    println!(
+        "{pending} of {} stages to run on {} worker(s)",
+        list.len(),
+        jobs.max(1)
+    );
+    let sched = Mutex::new(list);
+    let cv = Condvar::new();
+    std::thread::scope(|s| {
+        for _ in 0..jobs.max(1) {
+            s.spawn(|| worker(&sched, &cv, &chains, spec));
+        }
+    });
+    let list = sched
+        .into_inner()
+        .expect("no worker panicked holding the lock");
+    let failed: Vec<String> = list
+        .iter()
+        .filter_map(|j| match &j.state {
+            State::Failed(e) => Some(format!("{} {:?}: {e}", chains[j.chain].label(), j.kind)),
+            State::Skipped => Some(format!(
+                "{} {:?}: skipped (an input failed)",
+                chains[j.chain].label(),
+                j.kind
+            )),
+            _ => None,
+        })
+        .collect();
+    if failed.is_empty() {
+        Ok(pending)
+    } else {
+        Err(RunError::Failed(failed.join("\n")))
+    }
+}
+
+fn worker(sched: &Mutex<Vec<Job>>, cv: &Condvar, chains: &[Chain], spec: &PipelineSpec) {
+    loop {
+        let (idx, chain, kind) = {
+            let mut list = sched.lock().expect("lock");
+            loop {
+                let mut changed = true;
+                while changed {
+                    changed = false;
+                    for k in 0..list.len() {
+                        if list[k].state == State::Pending
+                            && list[k].deps.iter().any(|&d| {
+                                matches!(list[d].state, State::Failed(_) | State::Skipped)
+                            })
+                        {
+                            list[k].state = State::Skipped;
+                            changed = true;
+                        }
+                    }
+                }
+                if let Some(k) = (0..list.len()).find(|&k| {
+                    list[k].state == State::Pending
+                        && list[k].deps.iter().all(|&d| list[d].state == State::Done)
+                }) {
+                    list[k].state = State::Running;
+                    break (k, list[k].chain, list[k].kind);
+                }
+                if !list
+                    .iter()
+                    .any(|j| matches!(j.state, State::Pending | State::Running))
+                {
+                    cv.notify_all();
+                    return;
+                }
+                list = cv.wait(list).expect("lock");
+            }
+        };
+        let c = &chains[chain];
+        let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| match kind {
+            Kind::Pluviate => run_pluviation(c),
+            Kind::Vibrate => run_vibration(c, &spec.checkpoint),
+            Kind::Pull(n) => run_pull(c, n),
+        }))
+        .unwrap_or_else(|_| Err("internal error (panic); see the message above".into()));
+        let mut list = sched.lock().expect("lock");
+        list[idx].state = match result {
+            Ok(()) => State::Done,
+            Err(e) => {
+                eprintln!("[{}] {kind:?} failed: {e}", c.label());
+                State::Failed(e)
+            }
+        };
+        cv.notify_all();
+    }
+}
+
+/// One line per stage: done, partial (with progress), pending, stale or corrupt.
+pub fn status(spec: &PipelineSpec, out: &Path) -> Vec<String> {
+    let word = |s: &FileStatus| match s {
+        FileStatus::Missing => "pending".to_string(),
+        FileStatus::Valid(_) => "done".to_string(),
+        FileStatus::Stale => "stale (config changed)".to_string(),
+        FileStatus::Corrupt(e) => format!("corrupt ({e})"),
+    };
+    let mut lines = Vec::new();
+    for c in Chain::expand(spec, out) {
+        lines.push(format!(
+            "{}: pluviation {}",
+            c.label(),
+            word(&probe(&c.pluviation_file(), &c.pluviation_hash()))
+        ));
+        let vh = c.vibration_hash();
+        let mut vib = Vec::new();
+        for &n in &c.cycles {
+            vib.push(format!("N={n} {}", word(&probe(&c.vibration_file(n), &vh))));
+        }
+        if let FileStatus::Valid(m) = probe(&c.vibration_checkpoint(), &vh) {
+            vib.push(format!(
+                "partial: checkpoint at cycle {}/{}",
+                m.cycles, c.vibration.cycles
+            ));
+        }
+        lines.push(format!("{}: vibration {}", c.label(), vib.join(", ")));
+        for &n in &c.cycles {
+            lines.push(format!(
+                "{}: pull N={n} {}",
+                c.label(),
+                word(&probe(&c.pull_file(n), &c.pull_hash()))
+            ));
+        }
+    }
+    lines
+}

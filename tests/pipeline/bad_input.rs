@@ -1,0 +1,97 @@
+//! Guarantee 4: bad input exits 2 with a clear message and leaves existing results untouched.
+
+use crate::common::*;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+fn hashes(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    let mut m = BTreeMap::new();
+    for e in walk(dir) {
+        m.insert(
+            e.strip_prefix(dir).unwrap().display().to_string(),
+            std::fs::read(&e).unwrap(),
+        );
+    }
+    m
+}
+
+fn walk(dir: &Path) -> Vec<std::path::PathBuf> {
+    let mut v = Vec::new();
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            v.extend(walk(&p))
+        } else {
+            v.push(p)
+        }
+    }
+    v
+}
+
+#[test]
+fn bad_pipeline_files_exit_2_naming_the_problem() {
+    for (file, expect) in [
+        ("bad/malformed.toml", "TOML parse error"),
+        ("bad/unknown_key.toml", "frequncy"),
+        ("bad/negative_count.toml", "staples"),
+        ("bad/theta_range.toml", "[0, 180]"),
+        ("bad/does_not_exist.toml", "cannot read"),
+    ] {
+        let out = temp_dir("bad-out");
+        let o = run(&input(file), &out);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{file}: {err}");
+        assert!(
+            err.contains(expect) && err.contains(file.rsplit('/').next().unwrap()),
+            "{file}: {err}"
+        );
+    }
+}
+
+#[test]
+fn truncated_or_foreign_state_files_exit_2_and_destroy_nothing() {
+    let pipeline = input("good/tiny.toml");
+    let out = temp_dir("bad-state");
+    assert!(run(&pipeline, &out).status.success());
+    let chain = out.join("theta090.0_seed1");
+
+    // Truncated file: set aside (renamed, bytes intact), exit 2, nothing else touched.
+    let victim = chain.join("vibration_N000001.h5");
+    let bytes = std::fs::read(&victim).unwrap();
+    std::fs::write(&victim, &bytes[..bytes.len() / 2]).unwrap();
+    let before = hashes(&out);
+    let o = run(&pipeline, &out);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("vibration_N000001.h5") && err.contains("set aside"),
+        "{err}"
+    );
+    let after = hashes(&out);
+    let aside = "theta090.0_seed1/vibration_N000001.h5.corrupt";
+    assert_eq!(
+        after[aside],
+        before["theta090.0_seed1/vibration_N000001.h5"]
+    );
+    for (k, v) in &before {
+        if !k.ends_with("vibration_N000001.h5") {
+            assert!(after.get(k) == Some(v), "{k} was changed");
+        }
+    }
+    // Rerunning recomputes exactly the missing state.
+    assert!(run(&pipeline, &out).status.success());
+    let redone = crate::common::dump(&victim);
+    assert_eq!(redone["@cycles"], vec![1f64.to_bits()], "N = 1 recomputed");
+
+    // Wrong schema version.
+    let f = hdf5::File::open_rw(chain.join("pull_N000000.h5")).unwrap();
+    f.attr("schema_version")
+        .unwrap()
+        .write_scalar(&99u32)
+        .unwrap();
+    drop(f);
+    let o = run(&pipeline, &out);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("schema_version 99"), "{err}");
+}

@@ -1,0 +1,112 @@
+//! Helpers: running the binary, temp folders, and bitwise dumps of HDF5 files.
+
+use hdf5::types::VarLenUnicode;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// The `tangle` binary under test.
+pub fn tangle() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_tangle"))
+}
+
+/// A fresh, empty temporary folder named after the test.
+pub fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("tangle-test-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Path of a test input.
+pub fn input(rel: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/inputs")
+        .join(rel)
+}
+
+/// Runs `tangle run PIPELINE --out OUT`.
+pub fn run(pipeline: &Path, out: &Path) -> Output {
+    tangle()
+        .args(["run"])
+        .arg(pipeline)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap()
+}
+
+/// Every `.h5` file under `dir`, relative path → content dump.
+pub fn dump_dir(dir: &Path) -> BTreeMap<String, BTreeMap<String, Vec<u64>>> {
+    let mut out = BTreeMap::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p.extension().is_some_and(|x| x == "h5") {
+                let rel = p.strip_prefix(dir).unwrap().display().to_string();
+                out.insert(rel, dump(&p));
+            }
+        }
+    }
+    out
+}
+
+fn bits_of(ds: &hdf5::Dataset) -> Vec<u64> {
+    if let Ok(v) = ds.read_raw::<f64>() {
+        return v.iter().map(|x| x.to_bits()).collect();
+    }
+    if let Ok(v) = ds.read_raw::<u32>() {
+        return v.iter().map(|&x| x as u64).collect();
+    }
+    if let Ok(v) = ds.read_raw::<u8>() {
+        return v.iter().map(|&x| x as u64).collect();
+    }
+    if let Ok(v) = ds.read_raw::<VarLenUnicode>() {
+        return v
+            .iter()
+            .flat_map(|s| s.as_str().bytes().map(|b| b as u64).collect::<Vec<_>>())
+            .collect();
+    }
+    panic!("unreadable dataset {}", ds.name());
+}
+
+fn attr_bits(a: &hdf5::Attribute) -> Vec<u64> {
+    if let Ok(s) = a.read_scalar::<VarLenUnicode>() {
+        return s.as_str().bytes().map(|b| b as u64).collect();
+    }
+    if let Ok(x) = a.read_scalar::<f64>() {
+        return vec![x.to_bits()];
+    }
+    if let Ok(x) = a.read_scalar::<u64>() {
+        return vec![x];
+    }
+    if let Ok(x) = a.read_scalar::<u32>() {
+        return vec![x as u64];
+    }
+    if let Ok(x) = a.read_scalar::<u8>() {
+        return vec![x as u64];
+    }
+    panic!("unreadable attribute {}", a.name());
+}
+
+/// Every dataset and attribute of one file, bitwise.
+pub fn dump(path: &Path) -> BTreeMap<String, Vec<u64>> {
+    let f = hdf5::File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut m = BTreeMap::new();
+    for a in f.attr_names().unwrap() {
+        m.insert(format!("@{a}"), attr_bits(&f.attr(&a).unwrap()));
+    }
+    for g in f.member_names().unwrap() {
+        let group = f.group(&g).unwrap();
+        for a in group.attr_names().unwrap() {
+            m.insert(format!("{g}@{a}"), attr_bits(&group.attr(&a).unwrap()));
+        }
+        for d in group.member_names().unwrap() {
+            m.insert(format!("{g}/{d}"), bits_of(&group.dataset(&d).unwrap()));
+        }
+    }
+    m
+}

@@ -1,0 +1,7 @@
+//! Pipeline guarantees: resume after SIGKILL, branching, schema, bad input.
+
+mod bad_input;
+mod branching;
+mod common;
+mod resume;
+mod schema;

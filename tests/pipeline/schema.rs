@@ -1,0 +1,35 @@
+//! Guarantee 3: every file of a small sweep opens in h5py and matches data-schema/, and the
+//! shipped h5py example runs. Needs the Python of `make test` (TANGLE_PYTHON); without it the
+//! test fails and says how to get it.
+
+use crate::common::*;
+use std::path::Path;
+
+#[test]
+fn every_file_matches_the_schema_in_h5py() {
+    let python = std::env::var("TANGLE_PYTHON").unwrap_or_else(|_| {
+        panic!("TANGLE_PYTHON is not set: run the tests through `make test`, which installs h5py in .venv")
+    });
+    let out = temp_dir("schema");
+    let o = run(&input("good/tiny.toml"), &out);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let v = std::process::Command::new(&python)
+        .arg(root.join("data-schema/validate.py"))
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&v.stdout);
+    println!("{stdout}{}", String::from_utf8_lossy(&v.stderr));
+    assert!(v.status.success(), "schema validation failed");
+    assert!(stdout.contains("passed, 0 failed"));
+    let e = std::process::Command::new(&python)
+        .arg(root.join("data-schema/examples/load_state.py"))
+        .arg(out.join("theta090.0_seed1/pull_N000002.h5"))
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&e.stdout);
+    println!("{text}");
+    assert!(e.status.success(), "{}", String::from_utf8_lossy(&e.stderr));
+    assert!(text.contains("force curve") && text.contains("spheres in 3 staples"));
+}
