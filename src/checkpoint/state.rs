@@ -326,8 +326,8 @@ fn read_attr_str(loc: &hdf5::Location, name: &str) -> hdf5::Result<String> {
         .to_string())
 }
 
-/// Reads a state file, rejecting incomplete files and other schema versions.
-pub fn read_state(path: &Path) -> Result<StateFile, CheckpointError> {
+/// Opens a state file, rejecting incomplete files and other schema versions.
+fn open_checked(path: &Path) -> Result<hdf5::File, CheckpointError> {
     let invalid = |message: String| CheckpointError::Invalid {
         path: path.display().to_string(),
         message,
@@ -338,7 +338,9 @@ pub fn read_state(path: &Path) -> Result<StateFile, CheckpointError> {
         .and_then(|a| a.read_scalar::<u8>())
         .unwrap_or(0);
     if complete != 1 {
-        return Err(invalid("incomplete state file (no `complete` attribute): it was being written when the run stopped".into()));
+        return Err(invalid(
+            "incomplete state file (no `complete` attribute): it was being written when the run stopped".into(),
+        ));
     }
     let version = f
         .attr("schema_version")
@@ -349,6 +351,28 @@ pub fn read_state(path: &Path) -> Result<StateFile, CheckpointError> {
             "schema_version {version}, this tangle reads {SCHEMA_VERSION}: rerun the stage with this version or use the tangle that wrote it"
         )));
     }
+    Ok(f)
+}
+
+fn read_meta_from(f: &hdf5::File) -> hdf5::Result<StateMeta> {
+    Ok(StateMeta {
+        stage: read_attr_str(f, "stage")?,
+        theta_deg: f.attr("theta_deg")?.read_scalar()?,
+        seed: f.attr("seed")?.read_scalar()?,
+        cycles: f.attr("cycles")?.read_scalar()?,
+        extension_ratio: f.attr("extension_ratio")?.read_scalar()?,
+        config: read_attr_str(f, "config")?,
+        config_hash: read_attr_str(f, "config_hash")?,
+    })
+}
+
+/// Reads a state file, rejecting incomplete files and other schema versions.
+pub fn read_state(path: &Path) -> Result<StateFile, CheckpointError> {
+    let invalid = |message: String| CheckpointError::Invalid {
+        path: path.display().to_string(),
+        message,
+    };
+    let f = open_checked(path)?;
     read_body(&f)
         .map_err(h5err(path))
         .and_then(|r| r.map_err(invalid))
@@ -363,15 +387,7 @@ fn read_body(f: &hdf5::File) -> hdf5::Result<Body> {
         Ok(m) => m,
         Err(e) => return Ok(Err(format!("attribute `model` does not parse: {e}"))),
     };
-    let meta = StateMeta {
-        stage: read_attr_str(f, "stage")?,
-        theta_deg: num("theta_deg")?,
-        seed: int("seed")?,
-        cycles: int("cycles")?,
-        extension_ratio: num("extension_ratio")?,
-        config: read_attr_str(f, "config")?,
-        config_hash: read_attr_str(f, "config_hash")?,
-    };
+    let meta = read_meta_from(f)?;
     let g = f.group("particles")?;
     let frozen: Vec<u8> = read_1(&g, "frozen")?;
     let particles = Particles {
@@ -519,39 +535,6 @@ fn read_body(f: &hdf5::File) -> hdf5::Result<Body> {
 
 /// Reads only the root attributes of a state file (cheap validity and identity check).
 pub fn read_meta(path: &Path) -> Result<StateMeta, CheckpointError> {
-    let invalid = |message: String| CheckpointError::Invalid {
-        path: path.display().to_string(),
-        message,
-    };
-    let f = hdf5::File::open(path).map_err(h5err(path))?;
-    let complete = f
-        .attr("complete")
-        .and_then(|a| a.read_scalar::<u8>())
-        .unwrap_or(0);
-    if complete != 1 {
-        return Err(invalid(
-            "incomplete state file (no `complete` attribute)".into(),
-        ));
-    }
-    let version = f
-        .attr("schema_version")
-        .and_then(|a| a.read_scalar::<u32>())
-        .map_err(h5err(path))?;
-    if version != SCHEMA_VERSION {
-        return Err(invalid(format!(
-            "schema_version {version}, this tangle reads {SCHEMA_VERSION}"
-        )));
-    }
-    let read = || -> hdf5::Result<StateMeta> {
-        Ok(StateMeta {
-            stage: read_attr_str(&f, "stage")?,
-            theta_deg: f.attr("theta_deg")?.read_scalar()?,
-            seed: f.attr("seed")?.read_scalar()?,
-            cycles: f.attr("cycles")?.read_scalar()?,
-            extension_ratio: f.attr("extension_ratio")?.read_scalar()?,
-            config: read_attr_str(&f, "config")?,
-            config_hash: read_attr_str(&f, "config_hash")?,
-        })
-    };
-    read().map_err(h5err(path))
+    let f = open_checked(path)?;
+    read_meta_from(&f).map_err(h5err(path))
 }
