@@ -35,6 +35,11 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Analyses a run folder: strengths, fits, entanglement, rates, force chains.
+    Analyze {
+        /// The run folder (e.g. runs/quick).
+        dir: PathBuf,
+    },
     /// Runs a scene file's pluviation → vibration → pull and writes series and states as CSV.
     Scene {
         /// The scene file (TOML; see `tangle::scene::file`).
@@ -252,6 +257,14 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
         }
         Command::Scene { file, out } => run_scene(&file, out)?,
+        Command::Analyze { dir } => {
+            if !dir.is_dir() {
+                return Err(BadInput(format!("{}: no such run folder", dir.display())).into());
+            }
+            let summary = tangle::analysis::report::analyze(&dir)?;
+            println!("{}", std::fs::read_to_string(&summary)?);
+            println!("analysis: {}", summary.display());
+        }
         Command::Bench {
             which:
                 BenchCommand::Speed {

@@ -1,0 +1,9 @@
+//! Analysis of stored states and force curves (paper sections II–III): strength statistics,
+//! entanglement from nets, entanglement rates and force chains.
+
+pub mod entanglement;
+pub mod fits;
+pub mod force_chains;
+pub mod peaks;
+pub mod rates;
+pub mod report;
