@@ -238,12 +238,18 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             });
             let t = Instant::now();
             match tangle::pipeline::run(&spec, &out, jobs) {
-                Ok(0) => {}
-                Ok(n) => println!(
-                    "done: {n} stages in {:.1} s; results in {}",
-                    t.elapsed().as_secs_f64(),
-                    out.display()
-                ),
+                Ok(0) if out.join("analysis/summary.md").exists() => {}
+                Ok(n) => {
+                    if n > 0 {
+                        println!(
+                            "done: {n} stages in {:.1} s; results in {}",
+                            t.elapsed().as_secs_f64(),
+                            out.display()
+                        );
+                    }
+                    let summary = tangle::analysis::report::analyze(&out)?;
+                    println!("analysis: {}", summary.display());
+                }
                 Err(tangle::pipeline::RunError::BadInput(m)) => return Err(BadInput(m).into()),
                 Err(e) => return Err(e.into()),
             }
