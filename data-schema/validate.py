@@ -78,7 +78,8 @@ def main(args):
     files = []
     for a in args:
         p = pathlib.Path(a)
-        files += sorted(p.rglob("*.h5")) if p.is_dir() else [p]
+        # State files only: the analysis tables (analysis/analysis.h5) have their own layout.
+        files += sorted(q for q in p.rglob("*.h5") if q.name != "analysis.h5") if p.is_dir() else [p]
     if not files:
         print("no .h5 files found", file=sys.stderr)
         return 1

@@ -2,6 +2,7 @@
 //! entanglement from nets, entanglement rates and force chains.
 
 pub mod entanglement;
+pub mod figures;
 pub mod fits;
 pub mod force_chains;
 pub mod peaks;

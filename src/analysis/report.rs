@@ -2,6 +2,7 @@
 //! folder, written as CSV tables and `summary.md` under `DIR/analysis/`.
 
 use super::entanglement::partners;
+use super::figures::{Curve, Plot, save};
 use super::fits::fit_all;
 use super::force_chains::{backbone_forces, chain_members};
 use super::peaks::find_peaks;
@@ -37,6 +38,68 @@ fn write(path: &Path, text: &str) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Units of an analysis column, from its name.
+fn column_units(name: &str) -> &'static str {
+    match name {
+        n if n.ends_with("_N") => "N",
+        n if n.ends_with("_deg") => "deg",
+        "extension_ratio" | "mean_T" | "r_squared" | "count" | "cycles" | "seed" | "staple" => "1",
+        "formed_rate" | "lost_rate" | "net_rate" => "1/cycle (vibration) or 1/(u/L) (pull)",
+        "param1" | "param2" => {
+            "law-dependent: weibull k (1), λ (N); normal μ, σ (N); lognormal μ, σ of ln(F/N); exponential rate (1/N)"
+        }
+        _ => "1",
+    }
+}
+
+/// Writes CSV tables into one HDF5 file, a group per table and a dataset per column (numbers as
+/// float64, text columns as strings), each with a `units` attribute.
+fn write_h5(path: &Path, tables: &[(&str, &str)]) -> anyhow::Result<()> {
+    use hdf5::types::VarLenUnicode;
+    let tmp = path.with_extension("h5.tmp");
+    {
+        let f = hdf5::File::create(&tmp)?;
+        f.new_attr::<u32>()
+            .create("schema_version")?
+            .write_scalar(&crate::checkpoint::SCHEMA_VERSION)?;
+        for (group, csv) in tables {
+            let g = f.create_group(group)?;
+            let mut lines = csv.lines();
+            let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+            let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+            for (c, name) in header.iter().enumerate() {
+                let cells: Vec<&str> = rows
+                    .iter()
+                    .map(|r| r.get(c).copied().unwrap_or(""))
+                    .collect();
+                let numbers: Option<Vec<f64>> =
+                    cells.iter().map(|x| x.parse::<f64>().ok()).collect();
+                let ds = match numbers {
+                    Some(v) => g
+                        .new_dataset_builder()
+                        .with_data(&ndarray::Array1::from(v))
+                        .create(*name)?,
+                    None => {
+                        let v: Vec<VarLenUnicode> = cells
+                            .iter()
+                            .map(|x| x.parse().unwrap_or_default())
+                            .collect();
+                        g.new_dataset_builder()
+                            .with_data(&ndarray::Array1::from(v))
+                            .create(*name)?
+                    }
+                };
+                let u: VarLenUnicode = column_units(name).parse().unwrap_or_default();
+                ds.new_attr::<VarLenUnicode>()
+                    .create("units")?
+                    .write_scalar(&u)?;
+            }
+        }
+    }
+    std::fs::rename(&tmp, path)?;
+    Ok(())
+}
+
 /// Analyses every chain folder under `dir`; returns the path of `summary.md`.
 pub fn analyze(dir: &Path) -> anyhow::Result<PathBuf> {
     let out = dir.join("analysis");
@@ -65,6 +128,11 @@ pub fn analyze(dir: &Path) -> anyhow::Result<PathBuf> {
     );
     let mut chains_csv =
         String::from("theta_deg,seed,cycles,staple,backbone_force_N,in_force_chain\n");
+    // (θ) → force curves; (θ, seed) → ⟨T⟩ and rates against N; (θ, N, seed) → ⟨T⟩ against u/L.
+    let mut force_curves: BTreeMap<String, Vec<Curve>> = BTreeMap::new();
+    type Rows = Vec<(f64, f64, f64, f64, f64)>;
+    let mut t_vs_n: BTreeMap<String, Rows> = BTreeMap::new();
+    let mut t_vs_u: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
     for chain in &chains {
         // Vibration states: ⟨T⟩ against N and the rates per cycle.
         let mut prev: Option<(f64, Vec<Vec<u32>>)> = None;
@@ -82,6 +150,10 @@ pub fn analyze(dir: &Path) -> anyhow::Result<PathBuf> {
                 "{},{},vibration,{},0,{t:.6},{:.6},{:.6},{:.6}",
                 s.meta.theta_deg, s.meta.seed, s.meta.cycles, r.formed, r.lost, r.net
             )?;
+            t_vs_n
+                .entry(format!("θ = {}°, seed {}", s.meta.theta_deg, s.meta.seed))
+                .or_default()
+                .push((n, t, r.formed, r.lost, r.net));
             prev = Some((n, p));
         }
         for f in files(chain, "pull_N") {
@@ -98,6 +170,15 @@ pub fn analyze(dir: &Path) -> anyhow::Result<PathBuf> {
             if let Some(series) = s.series.iter().find(|x| x.group == "pull") {
                 let force = series.column("force").unwrap_or(&[]);
                 let ratio = series.column("extension_ratio").unwrap_or(&[]);
+                force_curves
+                    .entry(format!("{theta}"))
+                    .or_default()
+                    .push(Curve {
+                        label: format!("N = {n}, seed {seed}"),
+                        points: ratio.iter().copied().zip(force.iter().copied()).collect(),
+                        markers: false,
+                        error: None,
+                    });
                 for pk in find_peaks(force, PEAK_DROP) {
                     writeln!(
                         strengths,
@@ -135,6 +216,10 @@ pub fn analyze(dir: &Path) -> anyhow::Result<PathBuf> {
                     "{theta},{seed},pull,{n},{u:.4},{t:.6},{:.6},{:.6},{:.6}",
                     r.formed, r.lost, r.net
                 )?;
+                t_vs_u
+                    .entry(format!("θ = {theta}°, N = {n}, seed {seed}"))
+                    .or_default()
+                    .push((u, t));
                 prev = Some((u, p));
             }
         }
@@ -146,6 +231,10 @@ pub fn analyze(dir: &Path) -> anyhow::Result<PathBuf> {
          (`src/analysis/peaks.rs`), pooled over seeds per configuration. F_s in N; E·l² normalises.\n\n\
          | θ (°) | N | peaks | ⟨ln F_s⟩ | σ(ln F_s) | ⟨ln(F_s/E·l²)⟩ | best fit | R² |\n|---|---|---|---|---|---|---|---|\n",
     );
+    let figures = out.join("figures");
+    std::fs::create_dir_all(&figures)?;
+    type StrengthPoints = (Vec<(f64, f64)>, Vec<f64>);
+    let mut strength_pts: BTreeMap<String, StrengthPoints> = BTreeMap::new();
     for ((theta, n), values) in &pooled {
         let logs: Vec<f64> = values
             .iter()
@@ -167,11 +256,40 @@ pub fn analyze(dir: &Path) -> anyhow::Result<PathBuf> {
                     fit.params[0],
                     fit.params
                         .get(1)
-                        .map_or(String::new(), |p| format!("{p:.6e}")),
+                        .map_or("nan".to_string(), |p| format!("{p:.6e}")),
                     fit.r_squared,
                     (k == 0) as u8
                 )?;
             }
+            let (x, p) = super::fits::empirical_cdf(values);
+            let mut curves = vec![Curve {
+                label: "empirical".into(),
+                points: x.iter().copied().zip(p.iter().copied()).collect(),
+                markers: true,
+                error: None,
+            }];
+            let (lo, hi) = (x[0], x[x.len() - 1]);
+            for fit in &fits {
+                let pts = (0..=100)
+                    .map(|k| lo + (hi - lo) * k as f64 / 100.0)
+                    .map(|v| (v, fit.law.cdf(&fit.params, v)))
+                    .collect();
+                curves.push(Curve {
+                    label: format!("{} (R² = {:.3})", fit.law.name(), fit.r_squared),
+                    points: pts,
+                    markers: false,
+                    error: None,
+                });
+            }
+            save(
+                &Plot {
+                    title: format!("CDF of strengths, θ = {theta}°, N = {n}"),
+                    x_label: "peak force F_s (N)".into(),
+                    y_label: "cumulative probability".into(),
+                    curves,
+                },
+                &figures.join(format!("cdf_theta{theta}_N{n}")),
+            )?;
             (
                 fits[0].law.name().to_string(),
                 format!("{:.4}", fits[0].r_squared),
@@ -185,6 +303,9 @@ pub fn analyze(dir: &Path) -> anyhow::Result<PathBuf> {
             values.len(),
             mean - el2.ln()
         )?;
+        let e = strength_pts.entry(theta.clone()).or_default();
+        e.0.push((*n as f64, mean - el2.ln()));
+        e.1.push(sd);
     }
     if pooled.is_empty() {
         summary.push_str("| — | — | 0 | — | — | — | no force peaks yet | — |\n");
@@ -193,8 +314,111 @@ pub fn analyze(dir: &Path) -> anyhow::Result<PathBuf> {
         "\nTables: `strengths.csv` (every peak and its minimum), `fits.csv` (Weibull k, λ; normal μ, σ; \
          log-normal μ, σ; exponential rate; R²), `entanglement.csv` (⟨T⟩ with reciprocal engagement, and \
          entanglement/disentanglement/net rates per cycle or per unit u/L), `force_chains.csv` (per staple: \
-         largest bond force and membership of the 75 % chain at the end of each pull).\n",
+         largest bond force and membership of the 75 % chain at the end of each pull). Figures (PNG and SVG) in \
+         `figures/`: force–extension curves, strength CDFs with the four fits, strength against N, ⟨T⟩ against N \
+         and u/L, and the rates.\n",
     );
+    for (theta, curves) in force_curves {
+        let plot = Plot {
+            title: format!("Force–extension, θ = {theta}°"),
+            x_label: "normalised extension u/L".into(),
+            y_label: "bundle force F (N)".into(),
+            curves,
+        };
+        save(
+            &plot,
+            &figures.join(format!("force_extension_theta{theta}")),
+        )?;
+    }
+    let curves = strength_pts
+        .into_iter()
+        .map(|(theta, (pts, sd))| Curve {
+            label: format!("θ = {theta}°"),
+            points: pts,
+            markers: true,
+            error: Some(sd),
+        })
+        .collect();
+    save(
+        &Plot {
+            title: "Strength against vibration (mean ± σ)".into(),
+            x_label: "vibration cycles N".into(),
+            y_label: "⟨ln(F_s / E·l²)⟩".into(),
+            curves,
+        },
+        &figures.join("strength_vs_N"),
+    )?;
+    let pick = |f: fn(&(f64, f64, f64, f64, f64)) -> f64| -> Vec<Curve> {
+        t_vs_n
+            .iter()
+            .map(|(k, rows)| Curve {
+                label: k.clone(),
+                points: rows.iter().map(|r| (r.0, f(r))).collect(),
+                markers: true,
+                error: None,
+            })
+            .collect()
+    };
+    save(
+        &Plot {
+            title: "Entanglement against vibration".into(),
+            x_label: "vibration cycles N".into(),
+            y_label: "⟨T⟩ (entanglements per staple)".into(),
+            curves: pick(|r| r.1),
+        },
+        &figures.join("entanglement_vs_N"),
+    )?;
+    let mut rate_curves = Vec::new();
+    for (name, f) in [
+        (
+            "formed",
+            (|r: &(f64, f64, f64, f64, f64)| r.2) as fn(&_) -> f64,
+        ),
+        ("lost", |r| r.3),
+        ("net", |r| r.4),
+    ] {
+        for mut c in pick(f) {
+            c.label = format!("{name}, {}", c.label);
+            c.points.retain(|p| p.0 > 0.0);
+            rate_curves.push(c);
+        }
+    }
+    save(
+        &Plot {
+            title: "Entanglement rates against vibration".into(),
+            x_label: "vibration cycles N".into(),
+            y_label: "rate (per staple per cycle)".into(),
+            curves: rate_curves,
+        },
+        &figures.join("rates_vs_N"),
+    )?;
+    let curves = t_vs_u
+        .into_iter()
+        .map(|(k, pts)| Curve {
+            label: k,
+            points: pts,
+            markers: true,
+            error: None,
+        })
+        .collect();
+    save(
+        &Plot {
+            title: "Entanglement during the pull".into(),
+            x_label: "normalised extension u/L".into(),
+            y_label: "⟨T⟩ (entanglements per staple)".into(),
+            curves,
+        },
+        &figures.join("entanglement_vs_uL"),
+    )?;
+    write_h5(
+        &out.join("analysis.h5"),
+        &[
+            ("strengths", &strengths),
+            ("fits", &fits_csv),
+            ("entanglement", &ent),
+            ("force_chains", &chains_csv),
+        ],
+    )?;
     write(&out.join("strengths.csv"), &strengths)?;
     write(&out.join("fits.csv"), &fits_csv)?;
     write(&out.join("entanglement.csv"), &ent)?;

@@ -32,4 +32,29 @@ fn every_file_matches_the_schema_in_h5py() {
     println!("{text}");
     assert!(e.status.success(), "{}", String::from_utf8_lossy(&e.stderr));
     assert!(text.contains("force curve") && text.contains("spheres in 3 staples"));
+
+    // The run ends with the analysis: tables, analysis.h5 and figures, readable by h5py.
+    let a = out.join("analysis");
+    let summary = std::fs::read_to_string(a.join("summary.md")).unwrap();
+    assert!(summary.contains("| θ (°) | N | peaks |"), "{summary}");
+    for f in [
+        "strengths.csv",
+        "fits.csv",
+        "entanglement.csv",
+        "force_chains.csv",
+        "figures/force_extension_theta90.png",
+        "figures/entanglement_vs_N.svg",
+    ] {
+        assert!(a.join(f).exists(), "missing analysis output {f}");
+    }
+    let check = "import h5py,sys; f=h5py.File(sys.argv[1]); \
+                 assert set(f) == {'strengths','fits','entanglement','force_chains'}, set(f); \
+                 assert f['entanglement/mean_T'].attrs['units'] == '1'; \
+                 assert len(f['force_chains/backbone_force_N']) == 3 * 3; print('analysis.h5 ok')";
+    let h = std::process::Command::new(&python)
+        .args(["-c", check])
+        .arg(a.join("analysis.h5"))
+        .output()
+        .unwrap();
+    assert!(h.status.success(), "{}", String::from_utf8_lossy(&h.stderr));
 }
