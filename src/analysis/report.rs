@@ -100,8 +100,13 @@ fn write_h5(path: &Path, tables: &[(&str, &str)]) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Analyses every chain folder under `dir`; returns the path of `summary.md`.
+/// Analyses every chain folder under `dir` with reciprocal engagement; returns `summary.md`'s path.
 pub fn analyze(dir: &Path) -> anyhow::Result<PathBuf> {
+    analyze_with(dir, true)
+}
+
+/// [`analyze`] with a choice of reciprocal (paper) or one-way entanglement counting.
+pub fn analyze_with(dir: &Path, reciprocal: bool) -> anyhow::Result<PathBuf> {
     let out = dir.join("analysis");
     std::fs::create_dir_all(&out)?;
     let mut chains: Vec<PathBuf> = std::fs::read_dir(dir)?
@@ -138,7 +143,7 @@ pub fn analyze(dir: &Path) -> anyhow::Result<PathBuf> {
         let mut prev: Option<(f64, Vec<Vec<u32>>)> = None;
         for f in files(chain, "vibration_N") {
             let s = read_state(&f)?;
-            let p = partners(&s.world, true);
+            let p = partners(&s.world, reciprocal);
             let t = p.iter().map(|l| l.len()).sum::<usize>() as f64 / p.len().max(1) as f64;
             let n = s.meta.cycles as f64;
             let r = prev
@@ -204,7 +209,7 @@ pub fn analyze(dir: &Path) -> anyhow::Result<PathBuf> {
             let stem = name.trim_end_matches(".h5").to_string();
             for snap in files(chain, &format!("{stem}_u")) {
                 let s = read_state(&snap)?;
-                let p = partners(&s.world, true);
+                let p = partners(&s.world, reciprocal);
                 let t = p.iter().map(|l| l.len()).sum::<usize>() as f64 / p.len().max(1) as f64;
                 let u = s.meta.extension_ratio;
                 let r = prev
@@ -312,7 +317,7 @@ pub fn analyze(dir: &Path) -> anyhow::Result<PathBuf> {
     }
     summary.push_str(
         "\nTables: `strengths.csv` (every peak and its minimum), `fits.csv` (Weibull k, λ; normal μ, σ; \
-         log-normal μ, σ; exponential rate; R²), `entanglement.csv` (⟨T⟩ with reciprocal engagement, and \
+         log-normal μ, σ; exponential rate; R²), `entanglement.csv` (⟨T⟩ — reciprocal engagement unless `--one-way` — and \
          entanglement/disentanglement/net rates per cycle or per unit u/L), `force_chains.csv` (per staple: \
          largest bond force and membership of the 75 % chain at the end of each pull). Figures (PNG and SVG) in \
          `figures/`: force–extension curves, strength CDFs with the four fits, strength against N, ⟨T⟩ against N \

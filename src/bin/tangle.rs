@@ -39,6 +39,9 @@ enum Command {
     Analyze {
         /// The run folder (e.g. runs/quick).
         dir: PathBuf,
+        /// Count one-way engagement (j crosses i's nets) instead of the paper's reciprocal one.
+        #[arg(long)]
+        one_way: bool,
     },
     /// Runs a scene file's pluviation → vibration → pull and writes series and states as CSV.
     Scene {
@@ -263,11 +266,11 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
         }
         Command::Scene { file, out } => run_scene(&file, out)?,
-        Command::Analyze { dir } => {
+        Command::Analyze { dir, one_way } => {
             if !dir.is_dir() {
                 return Err(BadInput(format!("{}: no such run folder", dir.display())).into());
             }
-            let summary = tangle::analysis::report::analyze(&dir)?;
+            let summary = tangle::analysis::report::analyze_with(&dir, !one_way)?;
             println!("{}", std::fs::read_to_string(&summary)?);
             println!("analysis: {}", summary.display());
         }

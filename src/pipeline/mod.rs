@@ -6,6 +6,7 @@
 //! pipeline file → [`spec::PipelineSpec`] → [`job::Chain`]s → [`runner`] → files.
 
 pub mod job;
+pub mod progress;
 pub mod runner;
 pub mod spec;
 

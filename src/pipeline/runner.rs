@@ -6,6 +6,7 @@
 //! Jobs whose inputs exist run on `jobs` worker threads; a failed job only stops its dependants.
 
 use super::job::Chain;
+use super::progress::Progress;
 use super::spec::PipelineSpec;
 use crate::checkpoint::{CheckpointError, Series, StateMeta, read_meta, read_state, write_state};
 use crate::stage::{PluviationRecord, PullRecord, VibrationRecord};
@@ -152,15 +153,17 @@ fn pull_series(r: &PullRecord) -> Series {
     }
 }
 
-fn say(chain: &Chain, msg: &str) {
-    println!("[{}] {msg}", chain.label());
+fn say(progress: &Progress, chain: &Chain, msg: &str) {
+    progress.line(&format!("[{}] {msg}", chain.label()));
 }
 
-fn run_pluviation(chain: &Chain) -> Result<(), String> {
+fn run_pluviation(chain: &Chain, progress: &Progress) -> Result<(), String> {
+    let bar = progress.job(chain.label(), "stage", 1);
     let t = Instant::now();
     let model = Model::new(chain.model, chain.pluviation.staple).map_err(|e| e.to_string())?;
     let mut world = chain.pluviation.build(model).map_err(|e| e.to_string())?;
     say(
+        progress,
         chain,
         &format!(
             "pluviation: {} staples, {} spheres",
@@ -181,6 +184,7 @@ fn run_pluviation(chain: &Chain) -> Result<(), String> {
     )
     .map_err(ckerr)?;
     say(
+        progress,
         chain,
         &format!(
             "pluviation done in {:.1} s: packing fraction {:.3}, bed height {:.2} mm",
@@ -189,10 +193,15 @@ fn run_pluviation(chain: &Chain) -> Result<(), String> {
             rec.bed_height * 1e3
         ),
     );
+    bar.done();
     Ok(())
 }
 
-fn run_vibration(chain: &Chain, policy: &super::spec::CheckpointPolicy) -> Result<(), String> {
+fn run_vibration(
+    chain: &Chain,
+    policy: &super::spec::CheckpointPolicy,
+    progress: &Progress,
+) -> Result<(), String> {
     let hash = chain.vibration_hash();
     let todo: Vec<u64> = chain
         .cycles
@@ -223,6 +232,7 @@ fn run_vibration(chain: &Chain, policy: &super::spec::CheckpointPolicy) -> Resul
     let mut rec = vibration_record(&file.series);
     let max = chain.vibration.cycles;
     say(
+        progress,
         chain,
         &format!(
             "vibration: from cycle {} ({}) to {max}",
@@ -232,7 +242,7 @@ fn run_vibration(chain: &Chain, policy: &super::spec::CheckpointPolicy) -> Resul
     );
     let t = Instant::now();
     let mut last_ck = Instant::now();
-    let mut last_say = Instant::now();
+    let mut bar = progress.job(chain.label(), "cycles", max - start.0);
     let mut failure: Option<String> = None;
     let stops: Vec<u64> = (start.0..=max).collect();
     chain
@@ -258,44 +268,49 @@ fn run_vibration(chain: &Chain, policy: &super::spec::CheckpointPolicy) -> Resul
                 }
                 last_ck = Instant::now();
             }
-            if last_say.elapsed().as_secs_f64() > 10.0 || k == max {
-                let done = (k - start.0) as f64;
-                let left = (max - k) as f64;
-                let eta = if done > 0.0 {
-                    t.elapsed().as_secs_f64() / done * left
-                } else {
-                    f64::NAN
-                };
-                say(
-                    chain,
-                    &format!(
-                        "vibration: cycle {k}/{max}, {:.0} s elapsed, ETA {eta:.0} s",
-                        t.elapsed().as_secs_f64()
-                    ),
-                );
-                last_say = Instant::now();
-            }
+            let eta = if k > start.0 {
+                t.elapsed().as_secs_f64() / (k - start.0) as f64 * (max - k) as f64
+            } else {
+                f64::NAN
+            };
+            bar.set(
+                k - start.0,
+                &format!("vibration: cycle {k}/{max}, ETA {eta:.0} s"),
+            );
         });
     if let Some(e) = failure {
         return Err(e);
     }
+    bar.done();
     let _ = std::fs::remove_file(chain.vibration_checkpoint());
     Ok(())
 }
 
-fn run_pull(chain: &Chain, n: u64) -> Result<(), String> {
+fn run_pull(chain: &Chain, n: u64, progress: &Progress) -> Result<(), String> {
     let t = Instant::now();
     let file = read_state(&chain.vibration_file(n)).map_err(ckerr)?;
     let mut world: World = file.world;
     let hash = chain.pull_hash();
     let mut failure: Option<String> = None;
-    say(chain, &format!("pull from N = {n}"));
-    let rec = chain.pull.run(&mut world, |ratio, w| {
-        let m = meta(chain, "pull_snapshot", n, ratio, hash.clone());
-        if let Err(e) = write_state(&chain.pull_snapshot_file(n, ratio), w, &m, &[]) {
-            failure.get_or_insert(ckerr(e));
-        }
-    });
+    say(progress, chain, &format!("pull from N = {n}"));
+    let total = (chain.pull.max_extension_ratio * 1000.0).round() as u64;
+    let mut bar = progress.job(chain.label(), "u/L x 1e-3", total);
+    let rec = chain.pull.run_with_progress(
+        &mut world,
+        |ratio, w| {
+            let m = meta(chain, "pull_snapshot", n, ratio, hash.clone());
+            if let Err(e) = write_state(&chain.pull_snapshot_file(n, ratio), w, &m, &[]) {
+                failure.get_or_insert(ckerr(e));
+            }
+        },
+        |r| {
+            bar.set(
+                (r * 1000.0).round() as u64,
+                &format!("pull from N = {n}: u/L = {r:.3}"),
+            )
+        },
+    );
+    bar.done();
     if let Some(e) = failure {
         return Err(e);
     }
@@ -304,6 +319,7 @@ fn run_pull(chain: &Chain, n: u64) -> Result<(), String> {
     write_state(&chain.pull_file(n), &world, &m, &[pull_series(&rec)]).map_err(ckerr)?;
     let fmax = rec.force.iter().cloned().fold(0.0, f64::max);
     say(
+        progress,
         chain,
         &format!(
             "pull from N = {n} done in {:.1} s: peak force {fmax:.3e} N",
@@ -421,13 +437,15 @@ pub fn run(spec: &PipelineSpec, out: &Path, jobs: usize) -> Result<usize, RunErr
         list.len(),
         jobs.max(1)
     );
+    let progress = Progress::new(pending);
     let sched = Mutex::new(list);
     let cv = Condvar::new();
     std::thread::scope(|s| {
         for _ in 0..jobs.max(1) {
-            s.spawn(|| worker(&sched, &cv, &chains, spec));
+            s.spawn(|| worker(&sched, &cv, &chains, spec, &progress));
         }
     });
+    progress.finish();
     let list = sched
         .into_inner()
         .expect("no worker panicked holding the lock");
@@ -450,7 +468,13 @@ pub fn run(spec: &PipelineSpec, out: &Path, jobs: usize) -> Result<usize, RunErr
     }
 }
 
-fn worker(sched: &Mutex<Vec<Job>>, cv: &Condvar, chains: &[Chain], spec: &PipelineSpec) {
+fn worker(
+    sched: &Mutex<Vec<Job>>,
+    cv: &Condvar,
+    chains: &[Chain],
+    spec: &PipelineSpec,
+    progress: &Progress,
+) {
     loop {
         let (idx, chain, kind) = {
             let mut list = sched.lock().expect("lock");
@@ -488,11 +512,12 @@ fn worker(sched: &Mutex<Vec<Job>>, cv: &Condvar, chains: &[Chain], spec: &Pipeli
         };
         let c = &chains[chain];
         let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| match kind {
-            Kind::Pluviate => run_pluviation(c),
-            Kind::Vibrate => run_vibration(c, &spec.checkpoint),
-            Kind::Pull(n) => run_pull(c, n),
+            Kind::Pluviate => run_pluviation(c, progress),
+            Kind::Vibrate => run_vibration(c, &spec.checkpoint, progress),
+            Kind::Pull(n) => run_pull(c, n, progress),
         }))
         .unwrap_or_else(|_| Err("internal error (panic); see the message above".into()));
+        progress.stage_done();
         let mut list = sched.lock().expect("lock");
         list[idx].state = match result {
             Ok(()) => State::Done,

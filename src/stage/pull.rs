@@ -100,7 +100,17 @@ impl Pull {
     }
 
     /// Runs the whole pull on a settled or vibrated `world`, calling `at_snapshot(u/L, world)`.
-    pub fn run(&self, world: &mut World, mut at_snapshot: impl FnMut(f64, &World)) -> PullRecord {
+    pub fn run(&self, world: &mut World, at_snapshot: impl FnMut(f64, &World)) -> PullRecord {
+        self.run_with_progress(world, at_snapshot, |_| {})
+    }
+
+    /// [`Pull::run`], also calling `on_sample(u/L)` at every recorded sample (progress display).
+    pub fn run_with_progress(
+        &self,
+        world: &mut World,
+        mut at_snapshot: impl FnMut(f64, &World),
+        mut on_sample: impl FnMut(f64),
+    ) -> PullRecord {
         for b in world.boundaries.iter_mut() {
             if Container::NAMES.contains(&b.name.as_str()) {
                 b.motion = Motion::Fixed;
@@ -170,6 +180,7 @@ impl Pull {
             rec.force_left.push(left);
             rec.force_right.push(right);
             rec.force.push(0.5 * (left + right));
+            on_sample(ratio);
             while next_snapshot < pending.len() && pending[next_snapshot] <= ratio + 1e-12 {
                 at_snapshot(pending[next_snapshot], world);
                 next_snapshot += 1;
