@@ -123,13 +123,36 @@ fn quats(g: &Group, name: &str, q: &[UnitQuaternion<f64>]) -> hdf5::Result<()> {
     )
 }
 
+/// The first sphere whose state is not finite, if any (an unstable run must never be saved).
+fn first_non_finite(w: &World) -> Option<usize> {
+    let p = &w.particles;
+    let bad = |v: &Vector3<f64>| !v.iter().all(|x| x.is_finite());
+    (0..p.len()).find(|&i| {
+        bad(&p.position[i])
+            || bad(&p.velocity[i])
+            || bad(&p.angular_velocity[i])
+            || bad(&w.force[i])
+    })
+}
+
 /// Writes `world` with `meta` and `series` to `path` atomically (temporary file, sync, rename).
+/// A state with NaN or infinite values is refused and nothing is written.
 pub fn write_state(
     path: &Path,
     world: &World,
     meta: &StateMeta,
     series: &[Series],
 ) -> Result<(), CheckpointError> {
+    if let Some(i) = first_non_finite(world) {
+        return Err(CheckpointError::Invalid {
+            path: path.display().to_string(),
+            message: format!(
+                "refusing to write a non-finite state: sphere {i} (staple {}) at step {}, t = {} s; \
+                 the run became unstable — try a smaller time step",
+                world.particles.staple[i], world.step, world.time
+            ),
+        });
+    }
     let tmp = path.with_extension("h5.tmp");
     let _ = std::fs::remove_file(&tmp);
     write_file(&tmp, world, meta, series).map_err(h5err(path))?;
@@ -537,4 +560,85 @@ fn read_body(f: &hdf5::File) -> hdf5::Result<Body> {
 pub fn read_meta(path: &Path) -> Result<StateMeta, CheckpointError> {
     let f = open_checked(path)?;
     read_meta_from(&f).map_err(h5err(path))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn non_finite_state_is_refused_and_nothing_is_written() {
+        let mut w = World::new(Model::paper(), 1e-7, 1e-4);
+        w.add_sphere(
+            Vector3::new(0.0, 0.0, 1e-3),
+            Vector3::zeros(),
+            2.25e-4,
+            5e-7,
+        );
+        w.particles.velocity[0].x = f64::NAN;
+        let dir = std::env::temp_dir().join(format!("tangle-nan-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("bad.h5");
+        let meta = StateMeta {
+            stage: "pluviation".into(),
+            theta_deg: 90.0,
+            seed: 1,
+            cycles: 0,
+            extension_ratio: 0.0,
+            config: "{}".into(),
+            config_hash: "0".into(),
+        };
+        let e = write_state(&path, &w, &meta, &[]).unwrap_err().to_string();
+        assert!(e.contains("non-finite") && e.contains("sphere 0"), "{e}");
+        assert!(!path.exists() && !path.with_extension("h5.tmp").exists());
+    }
+
+    #[test]
+    fn state_round_trips_bit_for_bit() {
+        let mut w = World::new(Model::paper(), 1e-7, 1e-4);
+        let shape = crate::geometry::StapleGeometry::default().build().unwrap();
+        let q = UnitQuaternion::from_scaled_axis(Vector3::new(0.3, 0.2, -0.1));
+        w.add_staple(
+            &shape,
+            &crate::world::Placement {
+                position: Vector3::new(0.0, 0.0, 5e-3),
+                orientation: q,
+                velocity: Vector3::new(0.1, 0.0, -0.2),
+                angular_velocity: Vector3::new(1.0, 2.0, 3.0),
+            },
+        );
+        let mut s = crate::Stepper::new(&w);
+        s.run(&mut w, 50);
+        let dir = std::env::temp_dir().join(format!("tangle-rt-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("rt.h5");
+        let meta = StateMeta {
+            stage: "pluviation".into(),
+            theta_deg: 90.0,
+            seed: 1,
+            cycles: 0,
+            extension_ratio: 0.0,
+            config: "{}".into(),
+            config_hash: "0".into(),
+        };
+        write_state(&path, &w, &meta, &[]).unwrap();
+        let back = read_state(&path).unwrap();
+        let mut a = w.clone();
+        let mut b = back.world;
+        assert_eq!(b.step, a.step);
+        crate::Stepper::new(&a).run(&mut a, 100);
+        crate::Stepper::new(&b).run(&mut b, 100);
+        let bits = |w: &World| {
+            w.particles
+                .position
+                .iter()
+                .chain(&w.particles.velocity)
+                .flat_map(|v| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>())
+                .collect::<Vec<_>>()
+        };
+        assert!(
+            bits(&a) == bits(&b),
+            "a reloaded state steps on bit-identically"
+        );
+    }
 }
