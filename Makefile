@@ -41,6 +41,7 @@ bench: build
 	    $(TANGLE) bench speed --scene $$scene --staples $$n --steps $$steps $${TANGLE_THREADS:+--threads $$TANGLE_THREADS} | tail -1; \
 	  done; \
 	done
+	@printf 'entanglement count: '; $(TANGLE) bench entanglement --staples 1000
 
 ## make sweep: the default job, pipelines/quick.toml, into runs/quick/ (resumes if interrupted).
 sweep: build

@@ -1,8 +1,7 @@
 //! Speed benchmark scenes: staples settling in the paper's box, or the same box vibrating.
 
 use crate::boundary::Motion;
-use crate::geometry::StapleGeometry;
-use crate::scene::{Container, random_placements};
+use crate::stage::{Pluviation, Vibration};
 use crate::{Model, Stepper, World};
 use nalgebra::Vector3;
 
@@ -11,46 +10,30 @@ use nalgebra::Vector3;
 pub enum BenchScene {
     /// Staples falling into the fixed box from a random loose column.
     Pluviation,
-    /// The same start with the box vibrating vertically (A = 2.5 mm, f = 30 Hz).
+    /// The same start with the box vibrating vertically (the vibration stage's defaults, A = 2.5 mm, f = 20 Hz).
     Vibration,
 }
 
-/// Builds the benchmark world: `staples` paper staples (θ = 90°) placed without overlap in a
-/// column over the 60 × 40 mm box at ≈3 % solid fraction, starting 1 mm above the bottom.
+/// Builds the benchmark world: the pluviation start of `staples` paper staples (θ = 90°) in the
+/// 60 × 40 mm box ([`Pluviation::build`]), with the box vibrating for the vibration scene.
 pub fn bench_world(scene: BenchScene, staples: usize, seed: u64) -> anyhow::Result<World> {
-    let model = Model::paper();
-    let shape = StapleGeometry::default().build()?;
-    let dt = crate::timestep::default_dt(&model, std::slice::from_ref(&shape));
-    let mut world = World::new(model, dt, 0.25 * shape.geometry.sphere_diameter);
-    let container = Container::default();
-    let solid = staples as f64 * shape.sphere_count() as f64 * std::f64::consts::PI / 6.0
-        * shape.geometry.sphere_diameter.powi(3);
-    let height = (solid / (0.03 * container.length * container.width)).max(15e-3);
-    let margin = 0.3e-3;
-    let lo = Vector3::new(
-        -0.5 * container.length + margin,
-        -0.5 * container.width + margin,
-        1e-3,
-    );
-    let hi = Vector3::new(
-        0.5 * container.length - margin,
-        0.5 * container.width - margin,
-        1e-3 + height,
-    );
-    for p in random_placements(&shape, staples, lo, hi, 1e-5, seed)? {
-        world.add_staple(&shape, &p);
-    }
-    let motion = match scene {
-        BenchScene::Pluviation => Motion::Fixed,
-        BenchScene::Vibration => Motion::Sinusoid {
-            axis: Vector3::z(),
-            amplitude: 2.5e-3,
-            frequency: 30.0,
-            start_time: 0.0,
-        },
+    let stage = Pluviation {
+        staples,
+        seed,
+        ..Default::default()
     };
-    for b in container.boundaries(motion) {
-        world.add_boundary(b);
+    let mut world = stage.build(Model::paper())?;
+    if scene == BenchScene::Vibration {
+        let v = Vibration::default();
+        let motion = Motion::Sinusoid {
+            axis: Vector3::z(),
+            amplitude: v.amplitude,
+            frequency: v.frequency,
+            start_time: 0.0,
+        };
+        for b in world.boundaries.iter_mut() {
+            b.motion = motion;
+        }
     }
     Ok(world)
 }

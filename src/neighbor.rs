@@ -71,11 +71,6 @@ impl NeighborList {
             .any(|(x, r)| (x - r).norm_squared() > limit)
     }
 
-    /// Forces a rebuild at the next force evaluation (after spheres were moved by hand).
-    pub fn invalidate(&mut self) {
-        self.built = false;
-    }
-
     /// Rebuilds the pair list in `store`, carrying each surviving pair's history.
     pub fn rebuild(&mut self, p: &Particles, skin: f64, store: &mut ContactStore) {
         let n = p.len();

@@ -42,13 +42,6 @@ pub struct Stepper {
     bonds_seen: usize,
 }
 
-/// Pair-independent mixed moduli of the (single) staple material.
-#[derive(Clone, Copy)]
-struct Moduli {
-    e_star_pair: f64,
-    g_star_pair: f64,
-}
-
 impl Stepper {
     /// Scratch sized for `world`.
     pub fn new(world: &World) -> Self {
@@ -102,7 +95,7 @@ impl Stepper {
 
     /// Advances `world` by one time step.
     pub fn step(&mut self, world: &mut World) {
-        if !world.forces_current || self.bonds_seen != world.bonds.len() {
+        if !world.forces_current {
             self.compute_forces(world);
         }
         let dt = world.dt;
@@ -152,11 +145,10 @@ impl Stepper {
         let t = *time;
         let law = model.contact_law;
         let mat = model.material;
-        let nu = mat.poisson_ratio;
-        let moduli = Moduli {
-            e_star_pair: mat.youngs_modulus / (2.0 * (1.0 - nu * nu)),
-            g_star_pair: mat.youngs_modulus / (4.0 * (2.0 - nu) * (1.0 + nu)),
-        };
+        // Mixed moduli once per evaluation through the material's mixing rules (one material);
+        // radius and mass are filled in per contact.
+        let pair_moduli = PairEffective::sphere_sphere(&mat, 1.0, 1.0, &mat, 1.0, 1.0);
+        let wall_moduli = PairEffective::sphere_wall(&mat, 1.0, 1.0, &mat);
 
         // Pass 1: bonds.
         bonds
@@ -201,10 +193,9 @@ impl Stepper {
                     - (ai * p.angular_velocity[i] + aj * p.angular_velocity[j]).cross(&n);
                 let (mi, mj) = (p.mass[i], p.mass[j]);
                 let eff = PairEffective {
-                    youngs_modulus: moduli.e_star_pair,
-                    shear_modulus: moduli.g_star_pair,
                     radius: ri * rj / reach,
                     mass: mi * mj / (mi + mj),
+                    ..pair_moduli
                 };
                 let kin = ContactKinematics {
                     overlap,
@@ -270,7 +261,7 @@ impl Stepper {
                 }
                 *wall_out = [(WallSlot::EMPTY, Vector3::zeros()); WALL_SLOTS];
                 let (fw, tw) =
-                    boundary_forces(i, p, boundaries, slots, wall_out, &law, &mat, t, dt);
+                    boundary_forces(i, p, boundaries, slots, wall_out, &law, &wall_moduli, t, dt);
                 *f_out = f + fw;
                 *t_out = tq + tw;
             });
@@ -316,7 +307,7 @@ fn boundary_forces(
     slots: &mut [WallSlot; WALL_SLOTS],
     wall_out: &mut WallOut,
     law: &crate::contact::ContactLaw,
-    mat: &crate::contact::ContactMaterial,
+    wall_moduli: &PairEffective,
     t: f64,
     dt: f64,
 ) -> (Vector3<f64>, Vector3<f64>) {
@@ -357,7 +348,11 @@ fn boundary_forces(
         let arm = r - 0.5 * hit.overlap;
         let v_rel =
             p.velocity[i] - arm * p.angular_velocity[i].cross(&hit.normal) - wall.velocity(t);
-        let eff = PairEffective::sphere_wall(mat, r, p.mass[i], mat);
+        let eff = PairEffective {
+            radius: r,
+            mass: p.mass[i],
+            ..*wall_moduli
+        };
         let kin = ContactKinematics {
             overlap: hit.overlap,
             normal: hit.normal,

@@ -60,6 +60,15 @@ enum Command {
 
 #[derive(Subcommand)]
 enum BenchCommand {
+    /// Times the entanglement count (nets, reciprocal) of a pluviation start of N staples.
+    Entanglement {
+        /// Number of staples.
+        #[arg(long, default_value_t = 1000)]
+        staples: usize,
+        /// Random seed of the placement.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+    },
     /// Times the step loop on a benchmark scene; the last line is `sphere-steps/s: <number>`.
     Speed {
         /// Scene to run.
@@ -273,6 +282,17 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let summary = tangle::analysis::report::analyze_with(&dir, !one_way)?;
             println!("{}", std::fs::read_to_string(&summary)?);
             println!("analysis: {}", summary.display());
+        }
+        Command::Bench {
+            which: BenchCommand::Entanglement { staples, seed },
+        } => {
+            let world = bench_world(BenchScene::Pluviation, staples, seed)?;
+            let t = Instant::now();
+            let mean = tangle::analysis::entanglement::mean_entanglement(&world, true);
+            println!(
+                "{staples} staples: <T> = {mean:.3} (reciprocal), counted in {:.3} s",
+                t.elapsed().as_secs_f64()
+            );
         }
         Command::Bench {
             which:

@@ -56,11 +56,6 @@ impl Cylinder {
         d - d.dot(&self.axis) * self.axis
     }
 
-    /// Distance of `x` from the rod's surface at time `t` (negative inside), m.
-    pub fn distance(&self, x: &Vector3<f64>, t: f64) -> f64 {
-        self.radial(x).norm() - self.radius_at(t)
-    }
-
     /// Contact with a sphere of radius `r` centred at `x` at time `t`.
     #[inline]
     pub fn contact(&self, x: &Vector3<f64>, r: f64, t: f64) -> Option<BoundaryContact> {

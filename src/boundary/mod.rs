@@ -68,15 +68,6 @@ impl Boundary {
         }
     }
 
-    /// Signed clearance of a sphere from the surface at time t (negative when overlapping), m.
-    pub fn clearance(&self, t: f64, x: &Vector3<f64>, r: f64) -> f64 {
-        let offset = self.motion.offset(t);
-        match &self.shape {
-            Shape::Plane(p) => p.distance(&(x - offset)) - r,
-            Shape::Cylinder(c) => c.distance(&(x - offset), t) - r,
-        }
-    }
-
     /// Velocity of the boundary's surface at time `t`, m/s (rigid translation).
     #[inline]
     pub fn velocity(&self, t: f64) -> Vector3<f64> {

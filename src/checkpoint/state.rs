@@ -566,6 +566,18 @@ pub fn read_meta(path: &Path) -> Result<StateMeta, CheckpointError> {
 mod tests {
     use super::*;
 
+    fn test_meta() -> StateMeta {
+        StateMeta {
+            stage: "pluviation".into(),
+            theta_deg: 90.0,
+            seed: 1,
+            cycles: 0,
+            extension_ratio: 0.0,
+            config: "{}".into(),
+            config_hash: "0".into(),
+        }
+    }
+
     #[test]
     fn non_finite_state_is_refused_and_nothing_is_written() {
         let mut w = World::new(Model::paper(), 1e-7, 1e-4);
@@ -579,15 +591,7 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("tangle-nan-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("bad.h5");
-        let meta = StateMeta {
-            stage: "pluviation".into(),
-            theta_deg: 90.0,
-            seed: 1,
-            cycles: 0,
-            extension_ratio: 0.0,
-            config: "{}".into(),
-            config_hash: "0".into(),
-        };
+        let meta = test_meta();
         let e = write_state(&path, &w, &meta, &[]).unwrap_err().to_string();
         assert!(e.contains("non-finite") && e.contains("sphere 0"), "{e}");
         assert!(!path.exists() && !path.with_extension("h5.tmp").exists());
@@ -612,15 +616,7 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("tangle-rt-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("rt.h5");
-        let meta = StateMeta {
-            stage: "pluviation".into(),
-            theta_deg: 90.0,
-            seed: 1,
-            cycles: 0,
-            extension_ratio: 0.0,
-            config: "{}".into(),
-            config_hash: "0".into(),
-        };
+        let meta = test_meta();
         write_state(&path, &w, &meta, &[]).unwrap();
         let back = read_state(&path).unwrap();
         let mut a = w.clone();

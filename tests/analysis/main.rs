@@ -2,14 +2,11 @@
 
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 use tangle::analysis::entanglement::partners;
-use tangle::geometry::StapleGeometry;
 use tangle::stage::{ExplicitStaple, Pluviation};
 
-/// Distance from a staple's crown to its centre of mass, along −y in the body frame.
-fn crown_offset() -> f64 {
-    let s = StapleGeometry::default().build().unwrap();
-    s.sphere_positions[s.corner1].y
-}
+#[path = "../common/hooked_pair.rs"]
+mod hooked_pair;
+use hooked_pair::crown_offset;
 
 fn quat(q: UnitQuaternion<f64>) -> [f64; 4] {
     [q.w, q.i, q.j, q.k]
@@ -24,24 +21,8 @@ fn world(staples: Vec<ExplicitStaple>) -> tangle::World {
     .unwrap()
 }
 
-/// A stands in the x–z plane, legs down, crown centred at x = `a_x`, 1 mm above B; B lies flat
-/// (z = 15 mm) with its crown along y at x = 0 and its legs towards +x.
 fn upright_over_flat(a_x: f64) -> tangle::World {
-    let yc = crown_offset();
-    let h = std::f64::consts::FRAC_1_SQRT_2;
-    let z0 = 15e-3;
-    world(vec![
-        ExplicitStaple {
-            theta_deg: 90.0,
-            position: [a_x, 0.0, z0 + 1e-3 - yc],
-            orientation: [h, h, 0.0, 0.0],
-        },
-        ExplicitStaple {
-            theta_deg: 90.0,
-            position: [yc, 0.0, z0],
-            orientation: [h, 0.0, 0.0, h],
-        },
-    ])
+    world(hooked_pair::upright_over_flat(a_x))
 }
 
 fn counts(w: &tangle::World, reciprocal: bool) -> Vec<usize> {

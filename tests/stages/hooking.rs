@@ -3,30 +3,16 @@
 
 use nalgebra::Vector3;
 use tangle::geometry::StapleGeometry;
-use tangle::stage::{ExplicitStaple, Pluviation};
+use tangle::stage::Pluviation;
+
+#[path = "../common/hooked_pair.rs"]
+mod hooked_pair;
 use tangle::{ModelParams, Stepper};
 
-/// Staple A stands in the x–z plane, legs down, its crown centred at x = `a_shift`, 1 mm above
-/// flat staple B, whose crown lies along y at x = 0 with legs towards +x. For a_shift = −3 mm A's
-/// right leg passes through B's U (x = 3.1 mm) and A's U encloses B's crown: hooked.
+/// Separation growth of the pair of `hooked_pair::upright_over_flat(a_shift)` pulled apart.
 fn separation_growth(a_shift: f64) -> f64 {
-    let shape = StapleGeometry::default().build().unwrap();
-    let yc = shape.sphere_positions[shape.corner1].y;
-    let z0 = 15e-3;
-    let h = std::f64::consts::FRAC_1_SQRT_2;
     let stage = Pluviation {
-        initial: vec![
-            ExplicitStaple {
-                theta_deg: 90.0,
-                position: [a_shift, 0.0, z0 + 1e-3 - yc],
-                orientation: [h, h, 0.0, 0.0],
-            },
-            ExplicitStaple {
-                theta_deg: 90.0,
-                position: [yc, 0.0, z0],
-                orientation: [h, 0.0, 0.0, h],
-            },
-        ],
+        initial: hooked_pair::upright_over_flat(a_shift),
         ..Default::default()
     };
     let model = tangle::Model::new(
