@@ -17,39 +17,62 @@ deps:
 	  fi; \
 	fi
 
-## pyenv: the Python venv (h5py, numpy) the schema and example tests use.
-pyenv: .venv/.stamp
-.venv/.stamp:
+## pyenv: the Python venv (h5py, numpy, vtk) for the schema and viewer tests and the snapshots,
+## and Mesa's EGL + software GL that vtk renders offscreen with (apt, when root).
+pyenv: .venv/.stamp-vtk
+.venv/.stamp-vtk:
+	@if ! ldconfig -p | grep -q libEGL_mesa.so.0 || [ ! -e /usr/lib/x86_64-linux-gnu/dri/swrast_dri.so ]; then \
+	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
+	    echo "installing Mesa EGL and software GL (apt) for offscreen rendering"; \
+	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends libegl1 libegl-mesa0 libgl1-mesa-dri >/dev/null; \
+	  else \
+	    echo "Mesa EGL is missing. Run: sudo apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri"; exit 1; \
+	  fi; \
+	fi
 	python3 -m venv .venv
-	.venv/bin/pip install -q h5py numpy
+	.venv/bin/pip install -q h5py numpy 'vtk>=9.3,<10'
 	touch $@
 
 build: deps
 	$(CARGO) build --release
 
 ## make test: every unit, integration and doc test, optimised (the README's test command).
+## It starts a one-node SLURM (installing it through apt when root) for the SLURM integration
+## test and stops it afterwards, whatever the outcome.
+SLURM_TEST_DIR ?= /tmp/tangle-slurm-test
 test: deps pyenv
-	TANGLE_PYTHON=$(CURDIR)/.venv/bin/python $(CARGO) test --release
+	bash tests/slurm/cluster.sh start $(SLURM_TEST_DIR)
+	SLURM_CONF=$(SLURM_TEST_DIR)/slurm.conf TANGLE_REQUIRE_SLURM=1 \
+	  TANGLE_PYTHON=$(CURDIR)/.venv/bin/python $(CARGO) test --release; \
+	  rc=$$?; bash tests/slurm/cluster.sh stop $(SLURM_TEST_DIR); exit $$rc
 
-## make bench: step-loop speed on settling and vibrating beds of 100 and 1000 staples.
+## make bench: tangle against LAMMPS (pip lammps, 2 MPI ranks; installed by
+## reference/lammps/setup.sh) on the same scenes — 100, 300 and 1000 staples settling in the
+## paper's box and the same boxes vibrating: same spheres, bonds, laws, time step and steps.
+## Prints sphere-steps per second for both and their ratio (measured in the same run).
+BENCH_DIR := target/bench-lammps
 bench: build
-	@echo "== tangle step-loop benchmark (sphere-steps per second; 2 threads unless TANGLE_THREADS) =="
+	@bash reference/lammps/setup.sh >/dev/null
+	@echo "== sphere-steps per second: tangle ($${TANGLE_THREADS:-all} threads) vs LAMMPS ($${TANGLE_LAMMPS_RANKS:-2} MPI ranks) =="
+	@printf '%-11s %7s %7s %12s %12s %7s\n' scene staples steps tangle LAMMPS ratio
 	@for scene in pluviation vibration; do \
-	  for n in 100 1000; do \
-	    steps=$$( [ $$n -le 100 ] && echo 3000 || echo 500 ); \
-	    printf '%-11s %5s staples: ' $$scene $$n; \
-	    $(TANGLE) bench speed --scene $$scene --staples $$n --steps $$steps $${TANGLE_THREADS:+--threads $$TANGLE_THREADS} | tail -1; \
+	  for n in 100 300 1000; do \
+	    steps=$$( [ $$n -le 100 ] && echo 3000 || { [ $$n -le 300 ] && echo 1500 || echo 500; } ); \
+	    t=$$($(TANGLE) bench speed --scene $$scene --staples $$n --steps $$steps $${TANGLE_THREADS:+--threads $$TANGLE_THREADS} | tail -1 | awk '{print $$2}'); \
+	    $(TANGLE) bench lammps-scene --scene $$scene --staples $$n --out $(BENCH_DIR)/$$scene-$$n >/dev/null; \
+	    l=$$(reference/lammps/run_bench.sh $(BENCH_DIR)/$$scene-$$n --steps $$steps --warmup 200 | tail -1 | awk '{print $$2}'); \
+	    printf '%-11s %7s %7s %12.4e %12.4e %7.2f\n' $$scene $$n $$steps $$t $$l $$(awk "BEGIN { print $$t / $$l }"); \
 	  done; \
 	done
 	@printf 'entanglement count: '; $(TANGLE) bench entanglement --staples 1000
 
 ## make sweep: the default job, pipelines/quick.toml, into runs/quick/ (resumes if interrupted).
-sweep: build
-	$(TANGLE) run pipelines/quick.toml
+sweep: build pyenv
+	TANGLE_PYTHON=$(CURDIR)/.venv/bin/python $(TANGLE) run pipelines/quick.toml
 
 ## make paper: the paper's grid (months with the flexible model; resumable).
-paper: build
-	$(TANGLE) run pipelines/paper.toml
+paper: build pyenv
+	TANGLE_PYTHON=$(CURDIR)/.venv/bin/python $(TANGLE) run pipelines/paper.toml
 
 ## make lammps-golden: regenerate tests/golden/ from LAMMPS (installs mpich and a venv).
 lammps-golden:

@@ -78,8 +78,12 @@ def main(args):
     files = []
     for a in args:
         p = pathlib.Path(a)
-        # State files only: the analysis tables (analysis/analysis.h5) have their own layout.
-        files += sorted(q for q in p.rglob("*.h5") if q.name != "analysis.h5") if p.is_dir() else [p]
+        # State files only: the analysis tables (analysis/analysis.h5) and the viewer files
+        # (*.view.h5, checked through VTK by tests/view/check_views.py) have their own layouts.
+        files += sorted(
+            q for q in p.rglob("*.h5")
+            if q.name != "analysis.h5" and not q.name.endswith(".view.h5") and not q.name.startswith("failure_")
+        ) if p.is_dir() else [p]
     if not files:
         print("no .h5 files found", file=sys.stderr)
         return 1

@@ -73,3 +73,144 @@ pub fn time_steps(world: &mut World, warmup: u64, steps: u64) -> SpeedResult {
         rebuilds: stepper.neighbors.rebuilds - rebuilds0,
     }
 }
+
+/// Writes `world` as a LAMMPS scene in `dir` for the side-by-side benchmark
+/// (`reference/lammps/bench.py`): `data.lmp` (atom style bpm/sphere: spheres with their staple as
+/// molecule, bonds, velocities) and `params.json` (time step, gravity, contact material, the
+/// uniform bond coefficients in LAMMPS's `bpm/rotational` convention, the box walls and the
+/// vibration). The same spheres, bonds, force laws and time step as tangle's run.
+pub fn write_lammps_scene(
+    world: &World,
+    scene: BenchScene,
+    container: &crate::scene::Container,
+    dir: &std::path::Path,
+) -> anyhow::Result<()> {
+    use std::fmt::Write as _;
+    std::fs::create_dir_all(dir)?;
+    let p = &world.particles;
+    anyhow::ensure!(!world.bonds.is_empty(), "the scene has no bonds");
+    let (lo, hi) = p.position.iter().fold(
+        (
+            Vector3::repeat(f64::INFINITY),
+            Vector3::repeat(f64::NEG_INFINITY),
+        ),
+        |(lo, hi), x| (lo.inf(x), hi.sup(x)),
+    );
+    // The simulation box holds the container and everything above it, with room to bounce.
+    let margin = 5e-3;
+    let bx = [
+        (-0.5 * container.length - margin).min(lo.x - margin),
+        (0.5 * container.length + margin).max(hi.x + margin),
+    ];
+    let by = [
+        (-0.5 * container.width - margin).min(lo.y - margin),
+        (0.5 * container.width + margin).max(hi.y + margin),
+    ];
+    let bz = [-margin - 3e-3, hi.z + 20e-3];
+    let mut d = String::new();
+    writeln!(
+        d,
+        "tangle benchmark scene {scene:?}: {} spheres, {} bonds\n",
+        p.len(),
+        world.bonds.len()
+    )?;
+    writeln!(
+        d,
+        "{} atoms\n1 atom types\n{} bonds\n1 bond types",
+        p.len(),
+        world.bonds.len()
+    )?;
+    writeln!(
+        d,
+        "\n{:e} {:e} xlo xhi\n{:e} {:e} ylo yhi\n{:e} {:e} zlo zhi",
+        bx[0], bx[1], by[0], by[1], bz[0], bz[1]
+    )?;
+    writeln!(d, "\nAtoms # bpm/sphere\n")?;
+    for i in 0..p.len() {
+        let r = p.radius[i];
+        let density = p.mass[i] / (4.0 / 3.0 * std::f64::consts::PI * r.powi(3));
+        let x = p.position[i];
+        writeln!(
+            d,
+            "{} {} 1 {:e} {:e} {:e} {:e} {:e}",
+            i + 1,
+            p.staple[i] + 1,
+            2.0 * r,
+            density,
+            x.x,
+            x.y,
+            x.z
+        )?;
+    }
+    writeln!(d, "\nVelocities\n")?;
+    for i in 0..p.len() {
+        let (v, w) = (p.velocity[i], p.angular_velocity[i]);
+        writeln!(
+            d,
+            "{} {:e} {:e} {:e} {:e} {:e} {:e}",
+            i + 1,
+            v.x,
+            v.y,
+            v.z,
+            w.x,
+            w.y,
+            w.z
+        )?;
+    }
+    writeln!(d, "\nBonds\n")?;
+    for (k, b) in world.bonds.iter().enumerate() {
+        writeln!(d, "{} 1 {} {}", k + 1, b.i + 1, b.j + 1)?;
+    }
+    std::fs::write(dir.join("data.lmp"), d)?;
+
+    let b = &world.bonds[0];
+    let r0 = b.rest_length;
+    let m = &world.model.material;
+    let vibration = match scene {
+        BenchScene::Pluviation => serde_json::Value::Null,
+        BenchScene::Vibration => {
+            let v = Vibration::default();
+            serde_json::json!({ "amplitude": v.amplitude, "frequency": v.frequency })
+        }
+    };
+    let params = serde_json::json!({
+        "scene": format!("{scene:?}").to_lowercase(),
+        "spheres": p.len(),
+        "bonds": world.bonds.len(),
+        "staples": world.staples.len(),
+        "dt": world.dt,
+        "skin": world.skin,
+        "gravity": world.model.params.gravity,
+        "contact": {
+            "youngs_modulus": m.youngs_modulus,
+            "poisson_ratio": m.poisson_ratio,
+            "restitution": m.restitution,
+            "friction": m.friction,
+            "tangential_damping_ratio": m.tangential_damping_ratio,
+        },
+        // bond_style bpm/rotational coefficients: k_r k_s k_t k_b, then γ_n γ_s γ_r γ_t in
+        // LAMMPS's convention (tangle stores γ_r·r₀/2 and γ_t/2 as its bending and torsion
+        // dashpots; see tests/engine/lammps.rs).
+        "bond": {
+            "k_r": b.stiffness.axial,
+            "k_s": b.stiffness.shear,
+            "k_t": b.stiffness.torsion,
+            "k_b": b.stiffness.bending,
+            "gamma_n": b.damping.axial,
+            "gamma_s": b.damping.shear,
+            "gamma_r": b.damping.bending * 2.0 / r0,
+            "gamma_t": b.damping.torsion * 2.0,
+        },
+        "walls": {
+            "bottom_z": 0.0,
+            "x": [-0.5 * container.length, 0.5 * container.length],
+            "y": [-0.5 * container.width, 0.5 * container.width],
+        },
+        "vibration": vibration,
+    });
+    std::fs::write(
+        dir.join("params.json"),
+        serde_json::to_string_pretty(&params)?,
+    )?;
+    Ok(())
+}

@@ -20,6 +20,7 @@ pub mod checkpoint;
 pub mod contact;
 pub mod energy;
 pub mod geometry;
+pub mod interrupt;
 pub mod model;
 pub mod neighbor;
 pub mod output;
@@ -30,6 +31,8 @@ pub mod stage;
 pub mod step;
 pub mod timestep;
 pub mod units;
+pub mod view;
+pub mod watch;
 pub mod world;
 
 pub use model::{Model, ModelParams};

@@ -27,6 +27,14 @@ pub struct ModelParams {
     pub tangential_damping_ratio: f64,
     /// Bond damping as a fraction of the critical damping of a two-sphere mode (0.1).
     pub bond_damping_ratio: f64,
+    /// Time step as a fraction of the computed critical step (0.25; above 1 is unstable). Left
+    /// out of the stored configuration at its default so older runs keep their identity.
+    #[serde(skip_serializing_if = "is_default_time_step_fraction")]
+    pub time_step_fraction: f64,
+}
+
+fn is_default_time_step_fraction(f: &f64) -> bool {
+    *f == crate::timestep::DEFAULT_SAFETY
 }
 
 impl Default for ModelParams {
@@ -40,6 +48,7 @@ impl Default for ModelParams {
             restitution: 0.5,
             tangential_damping_ratio: 1.0,
             bond_damping_ratio: 0.1,
+            time_step_fraction: crate::timestep::DEFAULT_SAFETY,
         }
     }
 }
@@ -59,7 +68,13 @@ pub struct ModelError {
 impl ModelParams {
     /// Checks every field's range.
     pub fn validate(&self) -> Result<(), ModelError> {
-        let checks: [(&'static str, f64, bool, &'static str); 8] = [
+        let checks: [(&'static str, f64, bool, &'static str); 9] = [
+            (
+                "time_step_fraction",
+                self.time_step_fraction,
+                self.time_step_fraction > 0.0 && self.time_step_fraction <= 4.0,
+                "(0, 4] (the step is unstable above about 1; 0.25 is the default)",
+            ),
             ("density", self.density, self.density > 0.0, "> 0 kg/m³"),
             (
                 "stiffness_ratio",

@@ -13,6 +13,7 @@ use crate::bond::BondForce;
 use crate::contact::{ContactKinematics, PairEffective};
 use crate::neighbor::NeighborList;
 use crate::parallel::{MIN_LEN, REDUCTION_CHUNK, par_max};
+use crate::watch::{Failure, Watch};
 use crate::world::{WALL_SLOTS, WallSlot, World};
 use nalgebra::{UnitQuaternion, Vector3};
 use rayon::prelude::*;
@@ -40,14 +41,37 @@ pub struct Stepper {
     wall_out: Vec<WallOut>,
     wall_partial: Vec<Vector3<f64>>,
     bonds_seen: usize,
+    /// The self-check run every `watch.every` steps and at the end of each [`Stepper::run`].
+    pub watch: Watch,
+    failure: Option<Failure>,
+    since_check: u64,
 }
 
 impl Stepper {
     /// Scratch sized for `world`.
     pub fn new(world: &World) -> Self {
-        let mut s = Self::default();
+        let mut s = Self {
+            watch: Watch::for_world(world),
+            ..Self::default()
+        };
         s.index_bonds(world);
         s
+    }
+
+    /// The numerical failure that stopped stepping, if any (see [`crate::watch`]).
+    pub fn failure(&self) -> Option<&Failure> {
+        self.failure.as_ref()
+    }
+
+    /// Takes the failure out (stepping stays stopped until then).
+    pub fn take_failure(&mut self) -> Option<Failure> {
+        self.failure.take()
+    }
+
+    fn check(&mut self, world: &World) {
+        self.since_check = 0;
+        let strains = self.bond_out.iter().map(|b| b.strain);
+        self.failure = self.watch.check(world, strains);
     }
 
     fn index_bonds(&mut self, world: &World) {
@@ -78,15 +102,29 @@ impl Stepper {
         self.bonds_seen = world.bonds.len();
     }
 
-    /// Advances `world` by `steps` time steps.
+    /// Advances `world` by `steps` time steps, or fewer if the watch finds a numerical failure
+    /// ([`Stepper::failure`]; no step is taken while one is pending).
     ///
     /// The loop itself runs on a rayon worker, so a pass too small to split runs inline instead
     /// of being handed to the pool and waited for (which dominated small scenes).
     pub fn run(&mut self, world: &mut World, steps: u64) {
+        if self.failure.is_some() {
+            return;
+        }
         rayon::join(
             || {
                 for _ in 0..steps {
                     self.step(world);
+                    self.since_check += 1;
+                    if self.since_check >= self.watch.every {
+                        self.check(world);
+                        if self.failure.is_some() {
+                            return;
+                        }
+                    }
+                }
+                if steps > 0 {
+                    self.check(world);
                 }
             },
             || (),

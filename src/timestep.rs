@@ -20,9 +20,10 @@ pub const DEFAULT_SAFETY: f64 = 0.25;
 /// Reference impact speed for the contact limit, m/s.
 pub const DEFAULT_REFERENCE_SPEED: f64 = 1.0;
 
-/// The default time step for staples of `shapes`: [`DEFAULT_SAFETY`] × the critical step, s.
+/// The time step for staples of `shapes`: the model's `time_step_fraction` (default
+/// [`DEFAULT_SAFETY`]) × the critical step, s.
 pub fn default_dt(model: &Model, shapes: &[StapleShape]) -> f64 {
-    DEFAULT_SAFETY * limits(model, shapes, DEFAULT_REFERENCE_SPEED).critical()
+    model.params.time_step_fraction * limits(model, shapes, DEFAULT_REFERENCE_SPEED).critical()
 }
 
 /// The time-step limits of a model, s.

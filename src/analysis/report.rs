@@ -22,10 +22,12 @@ fn files(dir: &Path, prefix: &str) -> Vec<PathBuf> {
     let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
         .map(|r| r.filter_map(|e| e.ok().map(|e| e.path())).collect())
         .unwrap_or_default();
+    // States only: not the viewer's `*.view.h5` beside them.
     v.retain(|p| {
-        p.extension().is_some_and(|e| e == "h5")
-            && p.file_name()
-                .is_some_and(|n| n.to_string_lossy().starts_with(prefix))
+        p.file_name().is_some_and(|n| {
+            let n = n.to_string_lossy();
+            n.ends_with(".h5") && !n.ends_with(".view.h5") && n.starts_with(prefix)
+        })
     });
     v.sort();
     v
@@ -109,15 +111,7 @@ pub fn analyze(dir: &Path) -> anyhow::Result<PathBuf> {
 pub fn analyze_with(dir: &Path, reciprocal: bool) -> anyhow::Result<PathBuf> {
     let out = dir.join("analysis");
     std::fs::create_dir_all(&out)?;
-    let mut chains: Vec<PathBuf> = std::fs::read_dir(dir)?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| {
-            p.is_dir()
-                && p.file_name()
-                    .is_some_and(|n| n.to_string_lossy().starts_with("theta"))
-        })
-        .collect();
-    chains.sort();
+    let chains = crate::pipeline::job::chain_dirs(dir)?;
     anyhow::ensure!(
         !chains.is_empty(),
         "{}: no theta*_seed* job folders to analyse",

@@ -26,6 +26,63 @@ enum Command {
         /// Jobs run at once (default: 1 per 2 cores; each job also uses every core for its steps).
         #[arg(long)]
         jobs: Option<usize>,
+        /// Run only this job (`<chain>/<stage>`, see `tangle jobs`) if its inputs are complete;
+        /// what a SLURM task runs. No analysis afterwards.
+        #[arg(long, value_name = "JOB")]
+        only: Option<String>,
+    },
+    /// Lists the pipeline's job ids (`<chain>/<stage>`), in run order.
+    Jobs {
+        /// Pipeline file (TOML).
+        pipeline: Option<PathBuf>,
+    },
+    /// Writes (and with --submit, submits) the pipeline as SLURM job arrays.
+    Slurm {
+        /// Pipeline file (TOML).
+        pipeline: Option<PathBuf>,
+        /// Output folder the tasks write to (default: `runs/<pipeline name>/`, made absolute).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Folder for submit.sh, task.sbatch and the manifests (default: `<out>/slurm`).
+        #[arg(long)]
+        dir: Option<PathBuf>,
+        /// Partition.
+        #[arg(long)]
+        partition: Option<String>,
+        /// Account.
+        #[arg(long)]
+        account: Option<String>,
+        /// Time limits per stage, e.g. `pluviation=1:00:00,vibration=2-00:00:00,pull=4:00:00`
+        /// (default: estimated from the scene; vibration requeues itself at its limit).
+        #[arg(long, value_name = "STAGE=TIME,...")]
+        time_per_stage: Option<String>,
+        /// Memory per task, e.g. 2G (default: estimated from the sphere count).
+        #[arg(long)]
+        mem: Option<String>,
+        /// CPUs per task (default 2).
+        #[arg(long)]
+        cpus_per_task: Option<u32>,
+        /// Seconds before the time limit at which SLURM sends SIGTERM (default 300).
+        #[arg(long)]
+        signal_margin: Option<u32>,
+        /// Extra argument for every sbatch call (repeatable), e.g. --sbatch-arg=--qos=long.
+        #[arg(long = "sbatch-arg", value_name = "ARG", allow_hyphen_values = true)]
+        sbatch_args: Vec<String>,
+        /// The cluster's MaxArraySize (arrays hold indices 0..MaxArraySize-1).
+        #[arg(long, default_value_t = 1001)]
+        max_array_size: usize,
+        /// Most tasks of one array running at once (`--array=...%N`).
+        #[arg(long)]
+        max_running: Option<usize>,
+        /// Job name shared by every job of the sweep (default `tangle-<pipeline name>`).
+        #[arg(long)]
+        name: Option<String>,
+        /// Submit now (runs submit.sh) and print the job ids.
+        #[arg(long, conflicts_with = "dry_run")]
+        submit: bool,
+        /// Print submit.sh and write nothing.
+        #[arg(long)]
+        dry_run: bool,
     },
     /// Shows each job's stages: done, partial, pending, stale.
     Status {
@@ -42,6 +99,22 @@ enum Command {
         /// Count one-way engagement (j crosses i's nets) instead of the paper's reciprocal one.
         #[arg(long)]
         one_way: bool,
+    },
+    /// Writes every state of a run folder as text OVITO reads (LAMMPS dump or extended XYZ).
+    Export {
+        /// The run folder (e.g. runs/quick).
+        dir: PathBuf,
+        /// Format.
+        #[arg(long, value_enum, default_value_t = tangle::view::export::Format::LammpsDump)]
+        format: tangle::view::export::Format,
+        /// Output folder (default: `<dir>/export/<format>`).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Writes XDMF sidecars beside every state and renders PNG snapshots (Python with vtk).
+    Render {
+        /// The run folder (e.g. runs/quick).
+        dir: PathBuf,
     },
     /// Runs a scene file's pluviation → vibration → pull and writes series and states as CSV.
     Scene {
@@ -68,6 +141,22 @@ enum BenchCommand {
         /// Random seed of the placement.
         #[arg(long, default_value_t = 1)]
         seed: u64,
+    },
+    /// Writes a benchmark scene for LAMMPS (`data.lmp`, `params.json`; run by
+    /// reference/lammps/run_bench.sh): the same spheres, bonds, laws and time step.
+    LammpsScene {
+        /// Scene to write.
+        #[arg(long, value_enum, default_value_t = BenchScene::Pluviation)]
+        scene: BenchScene,
+        /// Number of staples (54 spheres each).
+        #[arg(long, default_value_t = 100)]
+        staples: usize,
+        /// Random seed of the placement.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
     },
     /// Times the step loop on a benchmark scene; the last line is `sphere-steps/s: <number>`.
     Speed {
@@ -97,6 +186,11 @@ enum BenchCommand {
 #[error("{0}")]
 struct BadInput(String);
 
+/// A run that stopped on request after saving its checkpoints (exit code 3).
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+struct Interrupted(String);
+
 fn main() {
     let cli = Cli::parse();
     let code = match run(cli) {
@@ -105,6 +199,8 @@ fn main() {
             eprintln!("tangle: error: {e:#}");
             if e.downcast_ref::<BadInput>().is_some() {
                 2
+            } else if e.downcast_ref::<Interrupted>().is_some() {
+                tangle::interrupt::EXIT_INTERRUPTED
             } else {
                 1
             }
@@ -115,6 +211,81 @@ fn main() {
 
 /// The default pipeline, built into the binary.
 const QUICK_PIPELINE: &str = include_str!("../../pipelines/quick.toml");
+
+/// Turns SIGTERM and SIGINT into a stop request; a watcher exits with code 3 as soon as no stage
+/// is still saving a checkpoint (stages without one are abandoned: their outputs are atomic).
+fn stop_on_signals() -> anyhow::Result<()> {
+    tangle::interrupt::install()?;
+    std::thread::spawn(|| {
+        while !tangle::interrupt::requested() {
+            std::thread::sleep(std::time::Duration::from_millis(100));
+        }
+        eprintln!("tangle: stop requested; saving vibration checkpoints before exiting");
+        loop {
+            std::thread::sleep(std::time::Duration::from_millis(100));
+            if !tangle::interrupt::checkpointing() {
+                // Give the runner a moment to report and exit by itself.
+                std::thread::sleep(std::time::Duration::from_millis(500));
+                eprintln!("tangle: stopped on request; run the same command again to resume");
+                std::process::exit(tangle::interrupt::EXIT_INTERRUPTED);
+            }
+        }
+    });
+    Ok(())
+}
+
+/// Analysis, then the viewer files: XDMF sidecars beside every state, and PNG snapshots in
+/// `<dir>/analysis/figures/snapshots/` when a Python with vtk is at hand. Returns summary.md.
+fn analyze_and_view(dir: &Path, reciprocal: bool) -> anyhow::Result<PathBuf> {
+    let summary = tangle::analysis::report::analyze_with(dir, reciprocal)?;
+    let sidecars = tangle::view::write_run_views(dir, reciprocal)?;
+    println!("views: {} XDMF sidecars beside the states", sidecars.len());
+    render_snapshots(dir);
+    Ok(summary)
+}
+
+fn render_snapshots(dir: &Path) {
+    let out = dir.join("analysis/figures/snapshots");
+    match tangle::view::render::render_run(dir, &out) {
+        Ok(files) => println!("snapshots: {} PNG in {}", files.len(), out.display()),
+        Err(e) => eprintln!("tangle: snapshots skipped: {e}"),
+    }
+}
+
+/// The pipeline file's text (the embedded quick.toml without a path).
+fn pipeline_text(path: &Option<PathBuf>) -> anyhow::Result<String> {
+    match path {
+        Some(p) => Ok(std::fs::read_to_string(p)
+            .map_err(|e| BadInput(format!("{}: cannot read: {e}", p.display())))?),
+        None => Ok(QUICK_PIPELINE.to_string()),
+    }
+}
+
+/// Parses `--time-per-stage` into the resources it overrides.
+fn parse_stage_times(
+    text: &str,
+    r: &mut tangle::pipeline::slurm::SlurmResources,
+) -> Result<(), BadInput> {
+    for item in text.split(',').filter(|s| !s.is_empty()) {
+        let (stage, time) = item.split_once('=').ok_or_else(|| {
+            BadInput(format!(
+                "--time-per-stage: `{item}` is not STAGE=TIME (e.g. vibration=2-00:00:00)"
+            ))
+        })?;
+        let slot = match stage.trim() {
+            "pluviation" => &mut r.time_pluviation,
+            "vibration" => &mut r.time_vibration,
+            "pull" => &mut r.time_pull,
+            other => {
+                return Err(BadInput(format!(
+                    "--time-per-stage: unknown stage `{other}` (allowed: pluviation, vibration, pull)"
+                )));
+            }
+        };
+        *slot = Some(time.trim().to_string());
+    }
+    Ok(())
+}
 
 fn load_pipeline(path: &Option<PathBuf>) -> anyhow::Result<tangle::pipeline::PipelineSpec> {
     match path {
@@ -131,6 +302,15 @@ fn load_pipeline(path: &Option<PathBuf>) -> anyhow::Result<tangle::pipeline::Pip
                 .map_err(|e| BadInput(format!("embedded quick.toml: {e}")))?;
             Ok(spec)
         }
+    }
+}
+
+/// Saves the state a numerical failure left (`failure_<stage>.csv`) and returns the error.
+fn scene_failure(out: &Path, stage: &str, world: &tangle::World, msg: &str) -> anyhow::Error {
+    let path = out.join(format!("failure_{stage}.csv"));
+    match write_state_csv(&path, world) {
+        Ok(()) => anyhow::anyhow!("{msg}; the failing state is in {}", path.display()),
+        Err(e) => anyhow::anyhow!("{msg}; the failing state could not be saved: {e}"),
     }
 }
 
@@ -155,7 +335,13 @@ fn run_scene(file: &Path, out: Option<PathBuf>) -> anyhow::Result<()> {
         world.particles.len(),
         world.dt
     );
-    let pl = scene.pluviation.settle(&mut world)?;
+    let pl = match scene.pluviation.settle(&mut world) {
+        Ok(pl) => pl,
+        Err(e @ tangle::stage::PluviationError::Unstable(_)) => {
+            return Err(scene_failure(&out, "pluviation", &world, &e.to_string()));
+        }
+        Err(e) => return Err(e.into()),
+    };
     write_series_csv(
         &out.join("pluviation.csv"),
         &[
@@ -178,7 +364,9 @@ fn run_scene(file: &Path, out: Option<PathBuf>) -> anyhow::Result<()> {
         let t = Instant::now();
         let vib = scene.vibration;
         let mut rec = tangle::stage::VibrationRecord::default();
-        vib.run(&mut world, &mut rec, &[], |_, _, _| {});
+        if let Err(f) = vib.run(&mut world, &mut rec, &[], |_, _, _| {}) {
+            return Err(scene_failure(&out, "vibration", &world, &f.to_string()));
+        }
         write_series_csv(
             &out.join("vibration.csv"),
             &[
@@ -212,6 +400,9 @@ fn run_scene(file: &Path, out: Option<PathBuf>) -> anyhow::Result<()> {
     if let Some(e) = snap_err {
         return Err(e.into());
     }
+    if let Some(f) = &rec.failure {
+        return Err(scene_failure(&out, "pull", &world, &f.to_string()));
+    }
     write_series_csv(
         &out.join("pull.csv"),
         &[
@@ -242,13 +433,28 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             pipeline,
             out,
             jobs,
+            only,
         } => {
             let spec = load_pipeline(&pipeline)?;
             let out = out.unwrap_or_else(|| Path::new("runs").join(&spec.name));
             let jobs = jobs.unwrap_or_else(|| {
                 (std::thread::available_parallelism().map_or(1, |n| n.get()) / 2).max(1)
             });
+            stop_on_signals()?;
             let t = Instant::now();
+            if let Some(id) = only {
+                return match tangle::pipeline::run_only(&spec, &out, &id) {
+                    Ok(n) => {
+                        if n > 0 {
+                            println!("done: {id} in {:.1} s", t.elapsed().as_secs_f64());
+                        }
+                        Ok(())
+                    }
+                    Err(tangle::pipeline::RunError::BadInput(m)) => Err(BadInput(m).into()),
+                    Err(tangle::pipeline::RunError::Interrupted(m)) => Err(Interrupted(m).into()),
+                    Err(e) => Err(e.into()),
+                };
+            }
             match tangle::pipeline::run(&spec, &out, jobs) {
                 Ok(0) if out.join("analysis/summary.md").exists() => {}
                 Ok(n) => {
@@ -259,11 +465,100 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                             out.display()
                         );
                     }
-                    let summary = tangle::analysis::report::analyze(&out)?;
+                    let summary = analyze_and_view(&out, true)?;
                     println!("analysis: {}", summary.display());
                 }
                 Err(tangle::pipeline::RunError::BadInput(m)) => return Err(BadInput(m).into()),
+                Err(tangle::pipeline::RunError::Interrupted(m)) => {
+                    return Err(Interrupted(m).into());
+                }
                 Err(e) => return Err(e.into()),
+            }
+        }
+        Command::Jobs { pipeline } => {
+            for id in tangle::pipeline::job_ids(&load_pipeline(&pipeline)?) {
+                println!("{id}");
+            }
+        }
+        Command::Slurm {
+            pipeline,
+            out,
+            dir,
+            partition,
+            account,
+            time_per_stage,
+            mem,
+            cpus_per_task,
+            signal_margin,
+            sbatch_args,
+            max_array_size,
+            max_running,
+            name,
+            submit,
+            dry_run,
+        } => {
+            use tangle::pipeline::slurm;
+            let spec = load_pipeline(&pipeline)?;
+            let out = out.unwrap_or_else(|| Path::new("runs").join(&spec.name));
+            let out = std::path::absolute(&out)?;
+            let mut resources = slurm::SlurmResources {
+                partition,
+                account,
+                mem,
+                cpus_per_task,
+                signal_margin_s: signal_margin,
+                ..Default::default()
+            };
+            if let Some(t) = time_per_stage {
+                parse_stage_times(&t, &mut resources)?;
+            }
+            let opts = slurm::SlurmOptions {
+                dir,
+                resources,
+                sbatch_args,
+                max_array_size,
+                max_running,
+                name,
+                tangle: std::env::current_exe()?,
+            };
+            let export = slurm::export(&spec, &out, &opts).map_err(BadInput)?;
+            if dry_run {
+                print!("{}", export.submit);
+                return Ok(());
+            }
+            let copy = slurm::pipeline_copy(&spec, &pipeline_text(&pipeline)?);
+            slurm::write(&export, &copy)
+                .map_err(|e| anyhow::anyhow!("{}: cannot write: {e}", export.dir.display()))?;
+            let submit_sh = export.dir.join("submit.sh");
+            for a in &export.arrays {
+                println!(
+                    "{:<12} {} tasks, time limit {}{}",
+                    a.stage,
+                    a.jobs.len(),
+                    a.time,
+                    a.after
+                        .as_ref()
+                        .map_or(String::new(), |p| format!(", each after its own {p} task"))
+                );
+            }
+            if submit {
+                let status = std::process::Command::new("bash")
+                    .arg(&submit_sh)
+                    .status()?;
+                if !status.success() {
+                    anyhow::bail!("{} failed ({status})", submit_sh.display());
+                }
+                println!("job ids: {}", export.dir.join("jobids.txt").display());
+                print!(
+                    "{}",
+                    std::fs::read_to_string(export.dir.join("jobids.txt"))?
+                );
+            } else {
+                println!(
+                    "wrote {}; submit with: bash {}",
+                    export.dir.display(),
+                    submit_sh.display()
+                );
             }
         }
         Command::Status { pipeline, out } => {
@@ -275,13 +570,57 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
         }
         Command::Scene { file, out } => run_scene(&file, out)?,
+        Command::Export { dir, format, out } => {
+            if !dir.is_dir() {
+                return Err(BadInput(format!("{}: no such run folder", dir.display())).into());
+            }
+            let out = out.unwrap_or_else(|| dir.join("export").join(format.extension()));
+            let files = tangle::view::export_run(&dir, &out, format, true)?;
+            println!("{} states written to {}", files.len(), out.display());
+        }
+        Command::Render { dir } => {
+            if !dir.is_dir() {
+                return Err(BadInput(format!("{}: no such run folder", dir.display())).into());
+            }
+            let sidecars = tangle::view::write_run_views(&dir, true)?;
+            println!("views: {} XDMF sidecars beside the states", sidecars.len());
+            let out = dir.join("analysis/figures/snapshots");
+            let files = tangle::view::render::render_run(&dir, &out)?;
+            for f in &files {
+                println!("{}", f.display());
+            }
+        }
         Command::Analyze { dir, one_way } => {
             if !dir.is_dir() {
                 return Err(BadInput(format!("{}: no such run folder", dir.display())).into());
             }
-            let summary = tangle::analysis::report::analyze_with(&dir, !one_way)?;
+            let summary = analyze_and_view(&dir, !one_way)?;
             println!("{}", std::fs::read_to_string(&summary)?);
             println!("analysis: {}", summary.display());
+        }
+        Command::Bench {
+            which:
+                BenchCommand::LammpsScene {
+                    scene,
+                    staples,
+                    seed,
+                    out,
+                },
+        } => {
+            let world = bench_world(scene, staples, seed)?;
+            tangle::bench::write_lammps_scene(
+                &world,
+                scene,
+                &tangle::scene::Container::default(),
+                &out,
+            )?;
+            println!(
+                "wrote {}/data.lmp and params.json: {} spheres, {} bonds, dt {:.4e} s",
+                out.display(),
+                world.particles.len(),
+                world.bonds.len(),
+                world.dt
+            );
         }
         Command::Bench {
             which: BenchCommand::Entanglement { staples, seed },

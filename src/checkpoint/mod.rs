@@ -8,7 +8,9 @@
 
 pub mod state;
 
-pub use state::{Series, StateFile, StateMeta, read_meta, read_state, write_state};
+pub use state::{
+    Series, StateFile, StateMeta, read_meta, read_state, write_diagnostic, write_state,
+};
 
 /// Version of the layout; bumped on any incompatible change.
 pub const SCHEMA_VERSION: u32 = 1;

@@ -171,6 +171,35 @@ pub fn write_state(
     Ok(())
 }
 
+/// Writes the state a numerical failure left behind, NaN and all, for diagnosis: same layout as a
+/// checkpoint plus a root attribute `failure` (the message). Never a checkpoint: runs do not
+/// resume from it and its name (`failure_<stage>.h5`) matches no stage output.
+pub fn write_diagnostic(
+    path: &Path,
+    world: &World,
+    meta: &StateMeta,
+    failure: &str,
+) -> Result<(), CheckpointError> {
+    let tmp = path.with_extension("h5.tmp");
+    let _ = std::fs::remove_file(&tmp);
+    write_file(&tmp, world, meta, &[]).map_err(h5err(path))?;
+    (|| -> hdf5::Result<()> {
+        let f = hdf5::File::open_rw(&tmp)?;
+        let text: hdf5::types::VarLenUnicode = failure
+            .parse()
+            .map_err(|e: hdf5::types::StringError| hdf5::Error::from(e.to_string().as_str()))?;
+        f.new_attr::<hdf5::types::VarLenUnicode>()
+            .create("failure")?
+            .write_scalar(&text)?;
+        Ok(())
+    })()
+    .map_err(h5err(path))?;
+    std::fs::rename(&tmp, path).map_err(|source| CheckpointError::Io {
+        path: path.display().to_string(),
+        source,
+    })
+}
+
 fn write_file(path: &Path, w: &World, meta: &StateMeta, series: &[Series]) -> hdf5::Result<()> {
     let f = hdf5::File::create(path)?;
     attr_num(&f, "schema_version", SCHEMA_VERSION)?;

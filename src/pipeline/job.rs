@@ -29,6 +29,20 @@ pub struct Chain {
     pub dir: PathBuf,
 }
 
+/// The chain folders (`theta*_seed*`) of a run folder, sorted.
+pub fn chain_dirs(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            p.is_dir()
+                && p.file_name()
+                    .is_some_and(|n| n.to_string_lossy().starts_with("theta"))
+        })
+        .collect();
+    v.sort();
+    Ok(v)
+}
+
 /// FNV-1a 64-bit hash as 16 hex digits (stable across platforms and versions).
 pub fn fnv_hex(text: &str) -> String {
     let mut h: u64 = 0xcbf29ce484222325;
@@ -60,11 +74,20 @@ impl Chain {
                     vibration: spec.vibration,
                     pull: spec.pull.clone(),
                     cycles: spec.grid.cycles.clone(),
-                    dir: out.join(format!("theta{theta:05.1}_seed{seed}")),
+                    dir: out.join(Self::folder_name(theta, seed)),
                 });
             }
         }
         chains
+    }
+
+    fn folder_name(theta_deg: f64, seed: u64) -> String {
+        format!("theta{theta_deg:05.1}_seed{seed}")
+    }
+
+    /// The chain's folder name under the run folder, e.g. `theta090.0_seed1`.
+    pub fn name(&self) -> String {
+        Self::folder_name(self.theta_deg, self.seed)
     }
 
     /// Short label for messages.

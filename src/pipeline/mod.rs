@@ -8,7 +8,8 @@
 pub mod job;
 pub mod progress;
 pub mod runner;
+pub mod slurm;
 pub mod spec;
 
-pub use runner::{RunError, run, status};
+pub use runner::{RunError, job_ids, run, run_only, status};
 pub use spec::{PipelineError, PipelineSpec};

@@ -8,7 +8,9 @@
 use super::job::Chain;
 use super::progress::Progress;
 use super::spec::PipelineSpec;
-use crate::checkpoint::{CheckpointError, Series, StateMeta, read_meta, read_state, write_state};
+use crate::checkpoint::{
+    CheckpointError, Series, StateMeta, read_meta, read_state, write_diagnostic, write_state,
+};
 use crate::stage::{PluviationRecord, PullRecord, VibrationRecord};
 use crate::{Model, World};
 use std::path::{Path, PathBuf};
@@ -24,6 +26,23 @@ pub enum RunError {
     /// Some jobs failed (exit code 1); the others completed.
     #[error("{0}")]
     Failed(String),
+    /// A stop was requested (SIGTERM, SIGINT); checkpoints were saved, rerun to resume (exit
+    /// code 3).
+    #[error("{0}")]
+    Interrupted(String),
+}
+
+/// Why one stage did not complete.
+#[derive(Debug)]
+enum Stop {
+    Failed(String),
+    Interrupted,
+}
+
+impl From<String> for Stop {
+    fn from(e: String) -> Self {
+        Stop::Failed(e)
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -33,6 +52,17 @@ enum Kind {
     Pull(u64),
 }
 
+impl Kind {
+    /// The stage part of a job id.
+    fn stage_name(self) -> String {
+        match self {
+            Kind::Pluviate => "pluviation".into(),
+            Kind::Vibrate => "vibration".into(),
+            Kind::Pull(n) => format!("pull_N{n}"),
+        }
+    }
+}
+
 #[derive(Debug, Clone, PartialEq)]
 enum State {
     Pending,
@@ -40,6 +70,7 @@ enum State {
     Done,
     Failed(String),
     Skipped,
+    Interrupted,
 }
 
 #[derive(Debug)]
@@ -153,11 +184,23 @@ fn pull_series(r: &PullRecord) -> Series {
     }
 }
 
+/// Saves the state a numerical failure left as `<chain>/failure_<stage>.h5` and returns the
+/// failure message naming it.
+fn diagnose(chain: &Chain, stage: &str, world: &World, n: u64, failure: &str) -> Stop {
+    let path = chain.dir.join(format!("failure_{stage}.h5"));
+    let m = meta(chain, "diagnostic", n, 0.0, String::new());
+    let saved = match write_diagnostic(&path, world, &m, failure) {
+        Ok(()) => format!("the failing state is in {}", path.display()),
+        Err(e) => format!("the failing state could not be saved: {e}"),
+    };
+    Stop::Failed(format!("{failure}; {saved}"))
+}
+
 fn say(progress: &Progress, chain: &Chain, msg: &str) {
     progress.line(&format!("[{}] {msg}", chain.label()));
 }
 
-fn run_pluviation(chain: &Chain, progress: &Progress) -> Result<(), String> {
+fn run_pluviation(chain: &Chain, progress: &Progress) -> Result<(), Stop> {
     let bar = progress.job(chain.label(), "stage", 1);
     let t = Instant::now();
     let model = Model::new(chain.model, chain.pluviation.staple).map_err(|e| e.to_string())?;
@@ -171,10 +214,13 @@ fn run_pluviation(chain: &Chain, progress: &Progress) -> Result<(), String> {
             world.particles.len()
         ),
     );
-    let rec = chain
-        .pluviation
-        .settle(&mut world)
-        .map_err(|e| e.to_string())?;
+    let rec = match chain.pluviation.settle(&mut world) {
+        Ok(r) => r,
+        Err(e @ crate::stage::PluviationError::Unstable(_)) => {
+            return Err(diagnose(chain, "pluviation", &world, 0, &e.to_string()));
+        }
+        Err(e) => return Err(Stop::Failed(e.to_string())),
+    };
     let m = meta(chain, "pluviation", 0, 0.0, chain.pluviation_hash());
     write_state(
         &chain.pluviation_file(),
@@ -201,7 +247,8 @@ fn run_vibration(
     chain: &Chain,
     policy: &super::spec::CheckpointPolicy,
     progress: &Progress,
-) -> Result<(), String> {
+) -> Result<(), Stop> {
+    let _saves_on_stop = crate::interrupt::Checkpointing::enter();
     let hash = chain.vibration_hash();
     let todo: Vec<u64> = chain
         .cycles
@@ -209,22 +256,26 @@ fn run_vibration(
         .copied()
         .filter(|&n| probe(&chain.vibration_file(n), &hash) == FileStatus::Missing)
         .collect();
-    // Start from the most advanced valid state not past the first missing N: the checkpoint, a
-    // kept N, or the pluviation (states are deterministic, so starting earlier reproduces the
-    // later ones bit for bit).
+    // Start from the most advanced valid state not past the first missing N: the checkpoint (if
+    // before it: it may lie mid-cycle), a kept N, or the pluviation (states are deterministic, so
+    // starting earlier reproduces the later ones bit for bit).
     let first_missing = todo.first().copied().unwrap_or(u64::MAX);
     let mut start: (u64, PathBuf) = (0, chain.pluviation_file());
-    let mut candidates: Vec<PathBuf> = chain
+    let candidates: Vec<PathBuf> = chain
         .cycles
         .iter()
         .map(|&n| chain.vibration_file(n))
         .collect();
-    candidates.push(chain.vibration_checkpoint());
     for p in candidates {
         if let FileStatus::Valid(m) = probe(&p, &hash) {
             if m.cycles >= start.0 && m.cycles <= first_missing {
                 start = (m.cycles, p);
             }
+        }
+    }
+    if let FileStatus::Valid(m) = probe(&chain.vibration_checkpoint(), &hash) {
+        if m.cycles >= start.0 && m.cycles < first_missing {
+            start = (m.cycles, chain.vibration_checkpoint());
         }
     }
     let file = read_state(&start.1).map_err(ckerr)?;
@@ -245,7 +296,7 @@ fn run_vibration(
     let mut bar = progress.job(chain.label(), "cycles", max - start.0);
     let mut failure: Option<String> = None;
     let stops: Vec<u64> = (start.0..=max).collect();
-    chain
+    let completed = chain
         .vibration
         .run(&mut world, &mut rec, &stops, |k, w, rec| {
             if failure.is_some() {
@@ -279,14 +330,48 @@ fn run_vibration(
             );
         });
     if let Some(e) = failure {
-        return Err(e);
+        return Err(Stop::Failed(e));
+    }
+    let completed = match completed {
+        Ok(c) => c,
+        Err(f) => {
+            let k = chain.vibration.cycles_done(&world);
+            return Err(diagnose(
+                chain,
+                "vibration",
+                &world,
+                k,
+                &format!("vibration: {f}"),
+            ));
+        }
+    };
+    if !completed {
+        let k = chain.vibration.cycles_done(&world);
+        let m = meta(chain, "vibration_checkpoint", k, 0.0, hash);
+        write_state(
+            &chain.vibration_checkpoint(),
+            &world,
+            &m,
+            &[vibration_series(&rec)],
+        )
+        .map_err(ckerr)?;
+        say(
+            progress,
+            chain,
+            &format!(
+                "vibration: stop requested; checkpoint at cycle {:.3} in {}",
+                rec.cycle.last().copied().unwrap_or(k as f64),
+                chain.vibration_checkpoint().display()
+            ),
+        );
+        return Err(Stop::Interrupted);
     }
     bar.done();
     let _ = std::fs::remove_file(chain.vibration_checkpoint());
     Ok(())
 }
 
-fn run_pull(chain: &Chain, n: u64, progress: &Progress) -> Result<(), String> {
+fn run_pull(chain: &Chain, n: u64, progress: &Progress) -> Result<(), Stop> {
     let t = Instant::now();
     let file = read_state(&chain.vibration_file(n)).map_err(ckerr)?;
     let mut world: World = file.world;
@@ -312,7 +397,17 @@ fn run_pull(chain: &Chain, n: u64, progress: &Progress) -> Result<(), String> {
     );
     bar.done();
     if let Some(e) = failure {
-        return Err(e);
+        return Err(Stop::Failed(e));
+    }
+    if let Some(f) = &rec.failure {
+        let stage = format!("pull_N{n}");
+        return Err(diagnose(
+            chain,
+            &stage,
+            &world,
+            n,
+            &format!("pull from N = {n}: {f}"),
+        ));
     }
     let ratio = rec.extension_ratio.last().copied().unwrap_or(0.0);
     let m = meta(chain, "pull", n, ratio, hash);
@@ -365,19 +460,23 @@ fn preflight(chains: &[Chain]) -> Vec<String> {
     problems
 }
 
-/// Runs (or resumes) everything; returns the number of jobs executed.
-pub fn run(spec: &PipelineSpec, out: &Path, jobs: usize) -> Result<usize, RunError> {
-    std::fs::create_dir_all(out)
-        .map_err(|e| RunError::BadInput(format!("{}: cannot create: {e}", out.display())))?;
-    let chains = Chain::expand(spec, out);
-    let problems = preflight(&chains);
-    if !problems.is_empty() {
-        return Err(RunError::BadInput(problems.join("\n")));
-    }
-    for c in &chains {
-        std::fs::create_dir_all(&c.dir)
-            .map_err(|e| RunError::Failed(format!("{}: {e}", c.dir.display())))?;
-    }
+/// The id of a chain's stage for `tangle run --only`: `<chain folder>/<stage>`, e.g.
+/// `theta090.0_seed1/pull_N2`.
+fn job_id(chain: &Chain, kind: Kind) -> String {
+    format!("{}/{}", chain.name(), kind.stage_name())
+}
+
+/// Every job id of a pipeline, chain by chain in grid order, stages in run order.
+pub fn job_ids(spec: &PipelineSpec) -> Vec<String> {
+    let chains = Chain::expand(spec, Path::new(""));
+    job_list(&chains)
+        .iter()
+        .map(|j| job_id(&chains[j.chain], j.kind))
+        .collect()
+}
+
+/// The jobs of `chains` with their dependencies; stages whose outputs are valid are done.
+fn job_list(chains: &[Chain]) -> Vec<Job> {
     let mut list: Vec<Job> = Vec::new();
     for (ci, c) in chains.iter().enumerate() {
         let pluv_done = matches!(
@@ -422,6 +521,41 @@ pub fn run(spec: &PipelineSpec, out: &Path, jobs: usize) -> Result<usize, RunErr
             });
         }
     }
+    list
+}
+
+fn create_dirs(chains: &[Chain]) -> Result<(), RunError> {
+    for c in chains {
+        std::fs::create_dir_all(&c.dir)
+            .map_err(|e| RunError::Failed(format!("{}: {e}", c.dir.display())))?;
+    }
+    Ok(())
+}
+
+fn run_stage(c: &Chain, kind: Kind, spec: &PipelineSpec, progress: &Progress) -> Result<(), Stop> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| match kind {
+        Kind::Pluviate => run_pluviation(c, progress),
+        Kind::Vibrate => run_vibration(c, &spec.checkpoint, progress),
+        Kind::Pull(n) => run_pull(c, n, progress),
+    }))
+    .unwrap_or_else(|_| {
+        Err(Stop::Failed(
+            "internal error (panic); see the message above".into(),
+        ))
+    })
+}
+
+/// Runs (or resumes) everything; returns the number of jobs executed.
+pub fn run(spec: &PipelineSpec, out: &Path, jobs: usize) -> Result<usize, RunError> {
+    std::fs::create_dir_all(out)
+        .map_err(|e| RunError::BadInput(format!("{}: cannot create: {e}", out.display())))?;
+    let chains = Chain::expand(spec, out);
+    let problems = preflight(&chains);
+    if !problems.is_empty() {
+        return Err(RunError::BadInput(problems.join("\n")));
+    }
+    create_dirs(&chains)?;
+    let list = job_list(&chains);
     let pending = list.iter().filter(|j| j.state == State::Pending).count();
     if pending == 0 {
         println!(
@@ -461,13 +595,74 @@ pub fn run(spec: &PipelineSpec, out: &Path, jobs: usize) -> Result<usize, RunErr
             _ => None,
         })
         .collect();
-    if failed.is_empty() {
-        Ok(pending)
-    } else {
+    if !failed.is_empty() {
         Err(RunError::Failed(failed.join("\n")))
+    } else if crate::interrupt::requested() {
+        Err(RunError::Interrupted(interrupted_message(out)))
+    } else {
+        Ok(pending)
     }
 }
 
+fn interrupted_message(out: &Path) -> String {
+    format!(
+        "stopped on request; completed stages and vibration checkpoints are saved in {}; run the same command again to resume",
+        out.display()
+    )
+}
+
+/// Runs the one job `id` (see [`job_ids`]) if its inputs are complete: what a SLURM array task
+/// does. Returns 1, or 0 if its output is already valid.
+pub fn run_only(spec: &PipelineSpec, out: &Path, id: &str) -> Result<usize, RunError> {
+    let all = Chain::expand(spec, out);
+    let list = job_list(&all);
+    let Some(idx) = list
+        .iter()
+        .position(|j| job_id(&all[j.chain], j.kind) == id)
+    else {
+        let ids = job_ids(spec);
+        return Err(RunError::BadInput(format!(
+            "--only {id}: no such job in pipeline `{}`; its {} jobs are {} … {} (list them all with `tangle jobs PIPELINE`)",
+            spec.name,
+            ids.len(),
+            ids.first().map_or("", |s| s.as_str()),
+            ids.last().map_or("", |s| s.as_str()),
+        )));
+    };
+    let chain = &all[list[idx].chain];
+    std::fs::create_dir_all(out)
+        .map_err(|e| RunError::BadInput(format!("{}: cannot create: {e}", out.display())))?;
+    let problems = preflight(std::slice::from_ref(chain));
+    if !problems.is_empty() {
+        return Err(RunError::BadInput(problems.join("\n")));
+    }
+    create_dirs(std::slice::from_ref(chain))?;
+    // Probe again: preflight may have set a corrupt file aside.
+    let list = job_list(std::slice::from_ref(chain));
+    let job = list
+        .iter()
+        .find(|j| job_id(chain, j.kind) == id)
+        .expect("the job is in its own chain");
+    if job.state == State::Done {
+        println!("nothing to do: {id} is up to date in {}", out.display());
+        return Ok(0);
+    }
+    if let Some(d) = job.deps.iter().find(|&&d| list[d].state != State::Done) {
+        return Err(RunError::Failed(format!(
+            "{id}: its input {} has not completed; run that job first",
+            job_id(chain, list[*d].kind)
+        )));
+    }
+    let progress = Progress::new(1);
+    let result = run_stage(chain, job.kind, spec, &progress);
+    progress.stage_done();
+    progress.finish();
+    match result {
+        Ok(()) => Ok(1),
+        Err(Stop::Failed(e)) => Err(RunError::Failed(format!("{id}: {e}"))),
+        Err(Stop::Interrupted) => Err(RunError::Interrupted(interrupted_message(out))),
+    }
+}
 fn worker(
     sched: &Mutex<Vec<Job>>,
     cv: &Condvar,
@@ -493,17 +688,20 @@ fn worker(
                         }
                     }
                 }
-                if let Some(k) = (0..list.len()).find(|&k| {
+                // Once a stop is requested nothing new starts; running jobs save and return.
+                let next = (0..list.len()).find(|&k| {
                     list[k].state == State::Pending
                         && list[k].deps.iter().all(|&d| list[d].state == State::Done)
-                }) {
+                });
+                if let Some(k) = next.filter(|_| !crate::interrupt::requested()) {
                     list[k].state = State::Running;
                     break (k, list[k].chain, list[k].kind);
                 }
-                if !list
-                    .iter()
-                    .any(|j| matches!(j.state, State::Pending | State::Running))
-                {
+                let waiting = |j: &Job| {
+                    j.state == State::Running
+                        || (j.state == State::Pending && !crate::interrupt::requested())
+                };
+                if !list.iter().any(waiting) {
                     cv.notify_all();
                     return;
                 }
@@ -511,17 +709,13 @@ fn worker(
             }
         };
         let c = &chains[chain];
-        let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| match kind {
-            Kind::Pluviate => run_pluviation(c, progress),
-            Kind::Vibrate => run_vibration(c, &spec.checkpoint, progress),
-            Kind::Pull(n) => run_pull(c, n, progress),
-        }))
-        .unwrap_or_else(|_| Err("internal error (panic); see the message above".into()));
+        let result = run_stage(c, kind, spec, progress);
         progress.stage_done();
         let mut list = sched.lock().expect("lock");
         list[idx].state = match result {
             Ok(()) => State::Done,
-            Err(e) => {
+            Err(Stop::Interrupted) => State::Interrupted,
+            Err(Stop::Failed(e)) => {
                 eprintln!("[{}] {kind:?} failed: {e}", c.label());
                 State::Failed(e)
             }

@@ -11,6 +11,7 @@
 //! [vibration]   # tangle::stage::Vibration (cycles = the grid's largest N)
 //! [pull]        # tangle::stage::Pull (container = the pluviation's)
 //! [checkpoint]  # every_cycles, every_seconds
+//! [slurm]       # tangle::pipeline::slurm::SlurmResources (optional)
 //! ```
 
 use crate::ModelParams;
@@ -74,6 +75,9 @@ pub struct PipelineSpec {
     /// Intermediate checkpoints.
     #[serde(default)]
     pub checkpoint: CheckpointPolicy,
+    /// Resources for `tangle slurm` (estimated from the scene where absent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub slurm: Option<super::slurm::SlurmResources>,
 }
 
 /// A pipeline file that cannot be used (bad input: exit code 2).

@@ -71,9 +71,24 @@ pub struct PluviationRecord {
 /// Why a stage failed.
 #[derive(Debug, thiserror::Error)]
 pub enum PluviationError {
+    /// The engine's watch stopped the run (the world holds the failing state).
+    #[error("pluviation: {0}")]
+    Unstable(Box<crate::watch::Failure>),
     /// The staples could not be placed.
     #[error(transparent)]
     Placement(#[from] PlacementError),
+    /// Two hand-placed staples overlap.
+    #[error(
+        "[[pluviation.initial]] staples {a} and {b} overlap (sphere surfaces {gap:.3e} m apart, negative = interpenetrating); move them apart by at least that much"
+    )]
+    Overlap {
+        /// First staple (index in the list).
+        a: usize,
+        /// Second staple.
+        b: usize,
+        /// Surface gap of the worst sphere pair, m (negative).
+        gap: f64,
+    },
     /// Bad staple geometry.
     #[error(transparent)]
     Geometry(#[from] crate::geometry::staple::GeometryError),
@@ -115,6 +130,9 @@ impl Pluviation {
             for (sh, p) in &hand {
                 world.add_staple(sh, p);
             }
+            if let Some((a, b, gap)) = first_overlap(&world) {
+                return Err(PluviationError::Overlap { a, b, gap });
+            }
         } else {
             let c = &self.container;
             let solid = self.staples as f64 * shape.sphere_count() as f64 * std::f64::consts::PI
@@ -142,7 +160,19 @@ impl Pluviation {
     pub fn settle(&self, world: &mut World) -> Result<PluviationRecord, PluviationError> {
         let mut stepper = crate::Stepper::new(world);
         let start = world.step;
-        let settle = self.settling.run(world, &mut stepper);
+        // Nothing has settled before the highest sphere could have fallen to the bottom.
+        let g = world.model.params.gravity;
+        let top = world
+            .particles
+            .position
+            .iter()
+            .map(|x| x.z)
+            .fold(0.0, f64::max);
+        let fall = if g > 0.0 { (2.0 * top / g).sqrt() } else { 0.0 };
+        let settle = self.settling.run_at_least(world, &mut stepper, fall);
+        if let Some(f) = settle.failure {
+            return Err(PluviationError::Unstable(Box::new(f)));
+        }
         if !settle.settled {
             return Err(PluviationError::NotSettled {
                 max_time: self.settling.max_time,
@@ -169,4 +199,48 @@ impl Pluviation {
             steps: world.step - start,
         })
     }
+}
+
+/// The worst interpenetration between spheres of different staples, if any is deeper than 1 % of
+/// a diameter: (staple a, staple b, surface gap in m). A hash grid keeps it linear in spheres.
+fn first_overlap(world: &World) -> Option<(usize, usize, f64)> {
+    let p = &world.particles;
+    let d = 2.0 * p.radius.iter().cloned().fold(0.0, f64::max);
+    if d <= 0.0 {
+        return None;
+    }
+    let cell = |x: &Vector3<f64>| {
+        (
+            (x.x / d).floor() as i64,
+            (x.y / d).floor() as i64,
+            (x.z / d).floor() as i64,
+        )
+    };
+    let mut grid: std::collections::HashMap<(i64, i64, i64), Vec<usize>> = Default::default();
+    for (i, x) in p.position.iter().enumerate() {
+        grid.entry(cell(x)).or_default().push(i);
+    }
+    let mut worst: Option<(usize, usize, f64)> = None;
+    for (i, x) in p.position.iter().enumerate() {
+        let (cx, cy, cz) = cell(x);
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    let Some(list) = grid.get(&(cx + dx, cy + dy, cz + dz)) else {
+                        continue;
+                    };
+                    for &j in list
+                        .iter()
+                        .filter(|&&j| j > i && p.staple[j] != p.staple[i])
+                    {
+                        let gap = (p.position[j] - x).norm() - p.radius[i] - p.radius[j];
+                        if gap < -0.01 * d && worst.is_none_or(|w| gap < w.2) {
+                            worst = Some((p.staple[i] as usize, p.staple[j] as usize, gap));
+                        }
+                    }
+                }
+            }
+        }
+    }
+    worst
 }

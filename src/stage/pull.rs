@@ -87,6 +87,9 @@ pub struct PullRecord {
     pub force_right: Vec<f64>,
     /// Bundle force, the mean of the two, N.
     pub force: Vec<f64>,
+    /// The numerical failure that stopped the pull early, if any (the world holds that state).
+    #[serde(skip)]
+    pub failure: Option<crate::watch::Failure>,
 }
 
 impl Pull {
@@ -121,6 +124,10 @@ impl Pull {
             relax_before: self.relax.run(world, &mut stepper),
             ..Default::default()
         };
+        if let Some(f) = rec.relax_before.failure.take() {
+            rec.failure = Some(f);
+            return rec;
+        }
 
         let c = &self.container;
         let x_line = 0.5 * c.length - self.inset;
@@ -140,6 +147,10 @@ impl Pull {
         stepper = Stepper::new(world);
         stepper.run(world, (self.insert_time / world.dt).ceil() as u64);
         rec.relax_after = self.relax.run(world, &mut stepper);
+        if let Some(f) = stepper.take_failure().or(rec.relax_after.failure.take()) {
+            rec.failure = Some(f);
+            return rec;
+        }
 
         for b in world.boundaries.iter_mut() {
             if Container::SIDE_WALLS.contains(&b.name.as_str()) {
@@ -170,6 +181,10 @@ impl Pull {
             let target = t_pull + ratio * separation / (2.0 * v);
             let steps = ((target - world.time) / world.dt).round().max(0.0) as u64;
             stepper.run(world, steps);
+            if let Some(f) = stepper.take_failure() {
+                rec.failure = Some(f);
+                break;
+            }
             let forces = &world.boundary_force[first_rod..];
             let left: f64 = forces[..n].iter().map(|f| f.x).sum();
             let right: f64 = -forces[n..].iter().map(|f| f.x).sum::<f64>();

@@ -3,7 +3,8 @@
 //! A bed is at rest once the mean kinetic energy per staple (translational + rotational over its
 //! spheres) stays below `fraction`·m·g·d — m the staple mass, d the sphere diameter: the energy of
 //! lifting a staple by that fraction of one wire thickness — at `checks` consecutive checks
-//! `check_interval` steps apart.
+//! `check_interval` steps apart. A pluviation is not called settled before its highest sphere
+//! could have fallen to the bottom (sqrt(2h/g)): staples released at rest are calm at first.
 
 use crate::{Stepper, World};
 use serde::{Deserialize, Serialize};
@@ -46,6 +47,9 @@ pub struct SettleRecord {
     pub threshold: f64,
     /// True if the criterion was met before the time limit.
     pub settled: bool,
+    /// The numerical failure that stopped it, if any.
+    #[serde(skip)]
+    pub failure: Option<crate::watch::Failure>,
 }
 
 /// Height below which 95 % of the spheres' tops lie, m (robust to a few staples perched high).
@@ -76,6 +80,17 @@ pub fn kinetic_per_staple(world: &World) -> f64 {
 impl Settling {
     /// Steps `world` until it is at rest or `max_time` has passed since the call.
     pub fn run(&self, world: &mut World, stepper: &mut Stepper) -> SettleRecord {
+        self.run_at_least(world, stepper, 0.0)
+    }
+
+    /// [`Settling::run`], but never calling the bed settled before `min_time` (s) has passed: a
+    /// bed that starts at rest in mid-air is calm for a few checks before it has fallen.
+    pub fn run_at_least(
+        &self,
+        world: &mut World,
+        stepper: &mut Stepper,
+        min_time: f64,
+    ) -> SettleRecord {
         let staple_mass = if world.staples.is_empty() {
             0.0
         } else {
@@ -87,15 +102,25 @@ impl Settling {
             threshold,
             ..Default::default()
         };
+        let start = world.time;
         let end = world.time + self.max_time;
         let mut calm = 0;
         while world.time < end {
             stepper.run(world, self.check_interval.max(1));
+            if let Some(f) = stepper.take_failure() {
+                rec.failure = Some(f);
+                break;
+            }
             let ke = kinetic_per_staple(world);
             rec.time.push(world.time);
             rec.kinetic_per_staple.push(ke);
             rec.bed_height.push(bed_height(world));
-            calm = if ke < threshold { calm + 1 } else { 0 };
+            let may_settle = world.time - start >= min_time;
+            calm = if ke < threshold && may_settle {
+                calm + 1
+            } else {
+                0
+            };
             if calm >= self.checks {
                 rec.settled = true;
                 break;

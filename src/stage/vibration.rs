@@ -11,6 +11,7 @@
 use super::settle::{bed_height, kinetic_per_staple};
 use crate::boundary::Motion;
 use crate::scene::Container;
+use crate::watch::Failure;
 use crate::{Stepper, World};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -100,19 +101,26 @@ impl Vibration {
                 _ => None,
             })
             .unwrap_or(world.time);
-        ((world.time - t0) * self.frequency + 1e-6).floor().max(0.0) as u64
+        // Cycle ends land within half a step of t₀ + k/f, on either side.
+        ((world.time - t0 + 0.5 * world.dt) * self.frequency)
+            .floor()
+            .max(0.0) as u64
     }
 
     /// Vibrates `world` up to `self.cycles`, appending to `rec`, and calls
     /// `at_stop(k, world, rec)` on reaching each cycle count k in `stops` (to checkpoint, or to
-    /// branch into a pull). A world that is already vibrating resumes at the cycle it stands at.
+    /// branch into a pull). A world that is already vibrating resumes where it stands, mid-cycle
+    /// included. Returns false if it stopped early at a sample because a stop was requested
+    /// ([`crate::interrupt`]); `world` and `rec` are then consistent and resumable. Fails with
+    /// the engine watch's [`Failure`] if the run goes numerically wrong (`world` holds that
+    /// state, for diagnosis).
     pub fn run(
         &self,
         world: &mut World,
         rec: &mut VibrationRecord,
         stops: &[u64],
         mut at_stop: impl FnMut(u64, &World, &VibrationRecord),
-    ) {
+    ) -> Result<bool, Failure> {
         let t0 = self.start(world);
         let mut stepper = Stepper::new(world);
         rec.steps_per_cycle = 1.0 / (self.frequency * world.dt);
@@ -120,14 +128,24 @@ impl Vibration {
         let period = 1.0 / self.frequency;
         let samples = self.samples_per_cycle.max(1) as u64;
         let mut k = self.cycles_done(world);
-        if stops.contains(&k) {
+        let mid_cycle = world.time > t0 + k as f64 * period + 0.5 * world.dt;
+        if stops.contains(&k) && !mid_cycle {
             at_stop(k, world, rec);
         }
         while k < self.cycles {
             for s in 1..=samples {
                 let target = t0 + (k as f64 + s as f64 / samples as f64) * period;
+                if target < world.time + 0.5 * world.dt {
+                    continue; // recorded before an interruption
+                }
+                if crate::interrupt::requested() {
+                    return Ok(false);
+                }
                 let n = ((target - world.time) / world.dt).round().max(0.0) as u64;
                 stepper.run(world, n);
+                if let Some(f) = stepper.take_failure() {
+                    return Err(f);
+                }
                 let z = world
                     .boundaries
                     .iter()
@@ -149,5 +167,6 @@ impl Vibration {
                 at_stop(k, world, rec);
             }
         }
+        Ok(true)
     }
 }

@@ -8,3 +8,4 @@ mod friction;
 mod impact;
 mod lammps;
 mod rest;
+mod watch;

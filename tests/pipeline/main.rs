@@ -3,5 +3,7 @@
 mod bad_input;
 mod branching;
 mod common;
+mod interrupt;
 mod resume;
 mod schema;
+mod unstable;

@@ -2,6 +2,7 @@
 
 mod bed;
 mod hooking;
+mod hostile;
 mod pluviation;
 mod pull;
 mod vibration;

@@ -1,13 +1,10 @@
 //! Tensile pull of a small bed: the force starts from the relaxed bed's residual level and rises
-//! once the rods drag staples, snapshots come at the requested u/L.
-//!
-//! Not tested here: that the two rod sets' forces agree at quasi-static rates. Ten loose staples
-//! do not form a connected bundle (each rod set drags its own staples over the floor), so they
-//! cannot agree; a 40-staple bed does to about 20 % (see the issue notes), at a run time too long
-//! for `make test`.
+//! once the rods drag staples, snapshots come at the requested u/L; and on a connected bundle of
+//! 24 staples the two rod sets hold back equal forces, up to what floor friction can make up.
 
 use crate::bed;
-use tangle::stage::{Pull, Settling};
+use tangle::scene::Container;
+use tangle::stage::{Pluviation, Pull, Settling};
 
 #[test]
 fn pull_force_rises_once_the_rods_drag_staples() {
@@ -31,6 +28,7 @@ fn pull_force_rises_once_the_rods_drag_staples() {
     };
     let mut snaps = Vec::new();
     let rec = pull.run(&mut w, |r, w| snaps.push((r, w.particles.len())));
+    assert!(rec.failure.is_none(), "{:?}", rec.failure);
     assert_eq!(
         snaps.iter().map(|s| s.0).collect::<Vec<_>>(),
         vec![0.25, 0.5]
@@ -60,5 +58,74 @@ fn pull_force_rises_once_the_rods_drag_staples() {
     assert!(
         l > 0.0 && r > 0.0,
         "both rod sets are held back by staples: {l:e}, {r:e}"
+    );
+}
+
+#[test]
+fn the_two_rod_sets_agree_on_a_connected_bundle_at_a_quasi_static_rate() {
+    // 24 staples in a 20 × 12 mm box pile into one bundle (10 loose staples do not connect).
+    let container = Container {
+        length: 20e-3,
+        width: 12e-3,
+        height: 30e-3,
+    };
+    let stage = Pluviation {
+        staples: 24,
+        container,
+        drop_top: 20e-3,
+        seed: 5,
+        settling: Settling {
+            fraction: 1e-2,
+            check_interval: 1000,
+            checks: 3,
+            max_time: 1.0,
+        },
+        ..Default::default()
+    };
+    let mut w = stage.build(tangle::Model::paper()).unwrap();
+    stage.settle(&mut w).unwrap();
+    let pull = Pull {
+        container,
+        relax: Settling {
+            fraction: 1e-2,
+            check_interval: 1000,
+            checks: 3,
+            max_time: 0.05,
+        },
+        rods_per_end: 3,
+        inset: 4e-3,
+        insert_time: 0.01,
+        speed: 0.01,
+        max_extension_ratio: 0.2,
+        sample_every: 0.01,
+        snapshots: vec![],
+        ..Default::default()
+    };
+    let rec = pull.run(&mut w, |_, _| {});
+    assert!(rec.failure.is_none());
+    let n = rec.force.len();
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let (l, r) = (
+        mean(&rec.force_left[n / 2..]),
+        mean(&rec.force_right[n / 2..]),
+    );
+    let f = 0.5 * (l + r);
+    // With the side walls gone the rods and the floor are the only horizontal forces on the
+    // bundle: quasi-statically F_left − F_right is what floor friction balances, at most μ·W.
+    let weight: f64 = w.particles.mass.iter().sum::<f64>() * 9.81;
+    let friction_bound = w.model.params.friction * weight;
+    println!(
+        "second half of the pull: left {l:.3e} N, right {r:.3e} N ({:.0} % apart), μW = {friction_bound:.3e} N",
+        100.0 * (l - r).abs() / f
+    );
+    assert!(l > 0.0 && r > 0.0, "both rod sets are held back");
+    assert!(
+        (l - r).abs() < 0.35 * f,
+        "rod sets disagree: {l:e} vs {r:e}"
+    );
+    assert!(
+        (l - r).abs() < friction_bound,
+        "imbalance {:e} N beyond what floor friction ({friction_bound:e} N) can hold: inertia",
+        (l - r).abs()
     );
 }

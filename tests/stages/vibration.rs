@@ -15,7 +15,10 @@ fn container_moves_with_prescribed_amplitude_and_frequency_and_keeps_the_staples
     };
     let mut stops = Vec::new();
     let mut rec = tangle::stage::VibrationRecord::default();
-    vib.run(&mut w, &mut rec, &[1, 3], |k, w, _| stops.push((k, w.time)));
+    let done = vib
+        .run(&mut w, &mut rec, &[1, 3], |k, w, _| stops.push((k, w.time)))
+        .unwrap();
+    assert!(done, "not interrupted");
     println!(
         "Γ = {:.2}, {:.0} steps per cycle",
         rec.gamma, rec.steps_per_cycle

@@ -1,0 +1,66 @@
+//! Asked to stop: SIGTERM (SLURM's time-limit or preemption warning, `scancel`) or SIGINT
+//! (Ctrl-C) set one process-wide flag that the stages poll at their sampling points.
+//!
+//! A stage that can resume mid-way (vibration) writes a checkpoint there and returns; the others
+//! are abandoned (their outputs are written atomically, so nothing half-written is left) and rerun
+//! from their input on resume. Nothing is set unless [`install`] was called, so library users and
+//! tests are never interrupted behind their back.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+/// Exit code of a run that stopped on request after saving what it could; rerun to resume.
+pub const EXIT_INTERRUPTED: i32 = 3;
+
+static REQUESTED: AtomicBool = AtomicBool::new(false);
+static CHECKPOINTING: AtomicUsize = AtomicUsize::new(0);
+
+/// Routes SIGTERM and SIGINT to the stop flag (call once, from the binary).
+pub fn install() -> std::io::Result<()> {
+    let flag = Arc::new(AtomicBool::new(false));
+    for sig in [signal_hook::consts::SIGTERM, signal_hook::consts::SIGINT] {
+        signal_hook::flag::register(sig, Arc::clone(&flag))?;
+    }
+    // signal-hook sets its own Arc; mirror it into the static the stages read.
+    std::thread::Builder::new()
+        .name("tangle-signal".into())
+        .spawn(move || {
+            while !flag.load(Ordering::SeqCst) {
+                std::thread::sleep(std::time::Duration::from_millis(50));
+            }
+            REQUESTED.store(true, Ordering::SeqCst);
+        })?;
+    Ok(())
+}
+
+/// Whether a stop was requested.
+pub fn requested() -> bool {
+    REQUESTED.load(Ordering::SeqCst)
+}
+
+/// Requests a stop (as a signal would).
+pub fn request() {
+    REQUESTED.store(true, Ordering::SeqCst);
+}
+
+/// Marks a stage that will save a checkpoint when asked to stop, for as long as it is held.
+pub struct Checkpointing(());
+
+impl Checkpointing {
+    /// Starts the mark.
+    pub fn enter() -> Self {
+        CHECKPOINTING.fetch_add(1, Ordering::SeqCst);
+        Checkpointing(())
+    }
+}
+
+impl Drop for Checkpointing {
+    fn drop(&mut self) {
+        CHECKPOINTING.fetch_sub(1, Ordering::SeqCst);
+    }
+}
+
+/// Whether some stage is still saving its checkpoint (the process must not exit yet).
+pub fn checkpointing() -> bool {
+    CHECKPOINTING.load(Ordering::SeqCst) > 0
+}
