@@ -2,7 +2,7 @@
 CARGO ?= cargo
 TANGLE := target/release/tangle
 
-.PHONY: all build test bench sweep paper deps pyenv lammps-golden fmt clean
+.PHONY: all build test bench stability sweep paper deps pyenv lammps-golden fmt clean
 
 all: build
 
@@ -65,6 +65,12 @@ bench: build
 	  done; \
 	done
 	@printf 'entanglement count: '; $(TANGLE) bench entanglement --staples 1000
+
+## make stability: the time step from 0.1x to 2x the critical step, 1e6 steps of a 5-staple bed
+## settling and vibrating each, with the engine's watch on (about 10 minutes).
+stability: build
+	$(TANGLE) bench stability --scene pluviation
+	$(TANGLE) bench stability --scene vibration
 
 ## make sweep: the default job, pipelines/quick.toml, into runs/quick/ (resumes if interrupted).
 sweep: build pyenv

@@ -214,3 +214,89 @@ pub fn write_lammps_scene(
     )?;
     Ok(())
 }
+
+/// Outcome of one long run at one time-step fraction.
+#[derive(Debug, Clone)]
+pub struct StabilityRun {
+    /// Time step as a fraction of the computed critical step.
+    pub fraction: f64,
+    /// Time step, s.
+    pub dt: f64,
+    /// Steps taken (fewer than asked if the watch stopped the run).
+    pub steps: u64,
+    /// Largest total kinetic energy seen at the checks, J.
+    pub max_kinetic: f64,
+    /// The watch's kinetic-energy bound at the start, J.
+    pub kinetic_bound: f64,
+    /// Largest |bond strain| seen.
+    pub max_bond_strain: f64,
+    /// Wall time, s.
+    pub seconds: f64,
+    /// The failure, if the watch stopped the run.
+    pub failure: Option<crate::watch::Failure>,
+}
+
+/// Runs a small bed (`staples` staples dropped into a 20 × 14 mm box, vibrating at the
+/// defaults for the vibration scene) for `steps` steps at `fraction` × the critical step, with
+/// the engine's watch on; kinetic energy is sampled every `every` steps.
+pub fn stability_run(
+    scene: BenchScene,
+    staples: usize,
+    fraction: f64,
+    steps: u64,
+    every: u64,
+) -> anyhow::Result<StabilityRun> {
+    let params = crate::ModelParams {
+        time_step_fraction: fraction,
+        ..Default::default()
+    };
+    let stage = Pluviation {
+        staples,
+        seed: 7,
+        container: crate::scene::Container {
+            length: 20e-3,
+            width: 14e-3,
+            height: 30e-3,
+        },
+        drop_top: 12e-3,
+        ..Default::default()
+    };
+    let model = Model::new(params, stage.staple)?;
+    let mut world = stage.build(model)?;
+    if scene == BenchScene::Vibration {
+        let v = Vibration::default();
+        for b in world.boundaries.iter_mut() {
+            b.motion = Motion::Sinusoid {
+                axis: Vector3::z(),
+                amplitude: v.amplitude,
+                frequency: v.frequency,
+                start_time: 0.0,
+            };
+        }
+    }
+    let mut stepper = Stepper::new(&world);
+    let bound = stepper.watch.kinetic_bound(&world);
+    let t0 = std::time::Instant::now();
+    let mut max_kinetic: f64 = 0.0;
+    let mut failure = None;
+    let start = world.step;
+    while world.step - start < steps {
+        let n = every.min(steps - (world.step - start));
+        stepper.run(&mut world, n);
+        max_kinetic = max_kinetic.max(crate::watch::kinetic_energy(&world));
+        if let Some(f) = stepper.take_failure() {
+            failure = Some(f);
+            break;
+        }
+    }
+    Ok(StabilityRun {
+        fraction,
+        dt: world.dt,
+        steps: world.step - start,
+        max_kinetic,
+        kinetic_bound: bound,
+        max_bond_strain: world.max_bond_strain,
+        seconds: t0.elapsed().as_secs_f64(),
+        failure,
+    })
+}

@@ -12,6 +12,7 @@
 
 #![warn(missing_docs)]
 
+pub mod accuracy;
 pub mod analysis;
 pub mod bench;
 pub mod bond;

@@ -41,6 +41,9 @@ pub struct Stepper {
     wall_out: Vec<WallOut>,
     wall_partial: Vec<Vector3<f64>>,
     bonds_seen: usize,
+    /// Each boundary's displacement and velocity at the evaluation's time (once per step, not
+    /// once per sphere: a sinusoid's sine was 12 % of a vibrating step).
+    boundary_motion: Vec<(Vector3<f64>, Vector3<f64>)>,
     /// The self-check run every `watch.every` steps and at the end of each [`Stepper::run`].
     pub watch: Watch,
     failure: Option<Failure>,
@@ -261,6 +264,13 @@ impl Stepper {
         );
         let first = &contacts.first;
         let boundaries = &*boundaries;
+        self.boundary_motion.clear();
+        self.boundary_motion.extend(
+            boundaries
+                .iter()
+                .map(|b| (b.motion.offset(t), b.velocity(t))),
+        );
+        let boundary_motion = &self.boundary_motion;
         self.wall_out
             .resize(p.len(), [(WallSlot::EMPTY, Vector3::zeros()); WALL_SLOTS]);
         force
@@ -298,8 +308,18 @@ impl Stepper {
                     }
                 }
                 *wall_out = [(WallSlot::EMPTY, Vector3::zeros()); WALL_SLOTS];
-                let (fw, tw) =
-                    boundary_forces(i, p, boundaries, slots, wall_out, &law, &wall_moduli, t, dt);
+                let (fw, tw) = boundary_forces(
+                    i,
+                    p,
+                    boundaries,
+                    boundary_motion,
+                    slots,
+                    wall_out,
+                    &law,
+                    &wall_moduli,
+                    t,
+                    dt,
+                );
                 *f_out = f + fw;
                 *t_out = tq + tw;
             });
@@ -342,6 +362,7 @@ fn boundary_forces(
     i: usize,
     p: &crate::world::Particles,
     boundaries: &[crate::boundary::Boundary],
+    motion: &[(Vector3<f64>, Vector3<f64>)],
     slots: &mut [WallSlot; WALL_SLOTS],
     wall_out: &mut WallOut,
     law: &crate::contact::ContactLaw,
@@ -358,7 +379,8 @@ fn boundary_forces(
         if !wall.active {
             continue;
         }
-        let Some(hit) = wall.contact(t, &x, r) else {
+        let (offset, velocity) = &motion[b];
+        let Some(hit) = wall.contact_displaced(offset, t, &x, r) else {
             continue;
         };
         // A sphere past a fifth boundary at once has left the box (the stability watch reports
@@ -384,8 +406,7 @@ fn boundary_forces(
             None => &mut spare.shear,
         };
         let arm = r - 0.5 * hit.overlap;
-        let v_rel =
-            p.velocity[i] - arm * p.angular_velocity[i].cross(&hit.normal) - wall.velocity(t);
+        let v_rel = p.velocity[i] - arm * p.angular_velocity[i].cross(&hit.normal) - velocity;
         let eff = PairEffective {
             radius: r,
             mass: p.mass[i],

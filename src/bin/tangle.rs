@@ -158,6 +158,39 @@ enum BenchCommand {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Run time against error for the time-step fraction on the hooked-pair pull-out (a
+    /// deterministic observable): writes a table (CSV) and a plot (PNG, SVG).
+    Accuracy {
+        /// Time-step fractions of the critical step to measure.
+        #[arg(long, value_delimiter = ',', default_value = "0.1,0.25,0.5,0.75,0.9")]
+        fractions: Vec<f64>,
+        /// Fraction of the reference run.
+        #[arg(long, default_value_t = 0.025)]
+        reference: f64,
+        /// Output folder.
+        #[arg(long, default_value = "runs/accuracy")]
+        out: PathBuf,
+    },
+    /// Sweeps the time step over fractions of the critical step on a small bed, each for a long
+    /// run with the engine's watch on, and prints where it stays stable and where it fails.
+    Stability {
+        /// Scene to run.
+        #[arg(long, value_enum, default_value_t = BenchScene::Pluviation)]
+        scene: BenchScene,
+        /// Number of staples.
+        #[arg(long, default_value_t = 5)]
+        staples: usize,
+        /// Steps per fraction.
+        #[arg(long, default_value_t = 1_000_000)]
+        steps: u64,
+        /// Fractions of the critical step.
+        #[arg(
+            long,
+            value_delimiter = ',',
+            default_value = "0.1,0.25,0.5,0.75,1.0,1.25,1.5,2.0"
+        )]
+        fractions: Vec<f64>,
+    },
     /// Times the step loop on a benchmark scene; the last line is `sphere-steps/s: <number>`.
     Speed {
         /// Scene to run.
@@ -620,6 +653,104 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 world.particles.len(),
                 world.bonds.len(),
                 world.dt
+            );
+        }
+        Command::Bench {
+            which:
+                BenchCommand::Stability {
+                    scene,
+                    staples,
+                    steps,
+                    fractions,
+                },
+        } => {
+            println!(
+                "{scene:?}, {staples} staples, {steps} steps per fraction (stable = the watch never fired)"
+            );
+            println!(
+                "{:>8} {:>11} {:>9} {:>11} {:>11} {:>11} {:>8}  outcome",
+                "fraction", "dt (s)", "steps", "max KE (J)", "KE bound", "max strain", "wall s"
+            );
+            for f in fractions {
+                let r = tangle::bench::stability_run(scene, staples, f, steps, 1000)?;
+                let outcome = match &r.failure {
+                    None => "stable".to_string(),
+                    Some(e) => format!("FAILED at step {}: {}", e.step, e.cause_text),
+                };
+                println!(
+                    "{:>8.2} {:>11.3e} {:>9} {:>11.3e} {:>11.3e} {:>11.3e} {:>8.1}  {outcome}",
+                    r.fraction,
+                    r.dt,
+                    r.steps,
+                    r.max_kinetic,
+                    r.kinetic_bound,
+                    r.max_bond_strain,
+                    r.seconds
+                );
+            }
+        }
+        Command::Bench {
+            which:
+                BenchCommand::Accuracy {
+                    fractions,
+                    reference,
+                    out,
+                },
+        } => {
+            use tangle::accuracy::{final_error, hooked_pull, relative_error};
+            std::fs::create_dir_all(&out)?;
+            let r = hooked_pull(reference)?;
+            println!(
+                "reference: fraction {reference}, dt {:.3e} s, {} steps, {:.2} s wall, gap growth {:.3e} m",
+                r.dt,
+                r.steps,
+                r.seconds,
+                r.gap.last().unwrap_or(&0.0)
+            );
+            let mut csv = String::from(
+                "time_step_fraction,dt_s,steps,wall_s,final_gap_error,path_error,outcome\n",
+            );
+            let mut points = Vec::new();
+            println!(
+                "{:>8} {:>11} {:>8} {:>8} {:>12} {:>12}",
+                "fraction", "dt (s)", "steps", "wall s", "final error", "path error"
+            );
+            for f in fractions {
+                match hooked_pull(f) {
+                    Ok(k) => {
+                        let (e, p) = (final_error(&k, &r), relative_error(&k, &r));
+                        println!(
+                            "{f:>8.3} {:>11.3e} {:>8} {:>8.3} {e:>12.3e} {p:>12.3e}",
+                            k.dt, k.steps, k.seconds
+                        );
+                        csv.push_str(&format!(
+                            "{f},{:e},{},{:.4},{e:e},{p:e},stable\n",
+                            k.dt, k.steps, k.seconds
+                        ));
+                        points.push((k.seconds, e.max(1e-16).log10()));
+                    }
+                    Err(e) => {
+                        println!("{f:>8.3}  unstable: {e}");
+                        csv.push_str(&format!("{f},,,,,,unstable\n"));
+                    }
+                }
+            }
+            std::fs::write(out.join("accuracy_time_step.csv"), csv)?;
+            let plot = tangle::analysis::figures::Plot {
+                title: "Hooked-pair pull-out: time step against error".into(),
+                x_label: "wall time (s)".into(),
+                y_label: "log10 relative gap error".into(),
+                curves: vec![tangle::analysis::figures::Curve {
+                    label: "time_step_fraction (reference 0.025)".into(),
+                    points,
+                    markers: true,
+                    error: None,
+                }],
+            };
+            tangle::analysis::figures::save(&plot, &out.join("accuracy_time_step"))?;
+            println!(
+                "wrote {}/accuracy_time_step.csv, .png and .svg",
+                out.display()
             );
         }
         Command::Bench {

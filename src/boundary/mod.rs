@@ -61,7 +61,19 @@ impl Boundary {
     /// Contact with a sphere of radius `r` at `x` at time `t` (s), if they overlap.
     #[inline]
     pub fn contact(&self, t: f64, x: &Vector3<f64>, r: f64) -> Option<BoundaryContact> {
-        let offset = self.motion.offset(t);
+        self.contact_displaced(&self.motion.offset(t), t, x, r)
+    }
+
+    /// [`Boundary::contact`] with the boundary's displacement at `t` already evaluated (it is
+    /// the same for every sphere of a step: the stepper evaluates it once per step).
+    #[inline]
+    pub fn contact_displaced(
+        &self,
+        offset: &Vector3<f64>,
+        t: f64,
+        x: &Vector3<f64>,
+        r: f64,
+    ) -> Option<BoundaryContact> {
         match &self.shape {
             Shape::Plane(p) => p.contact(&(x - offset), r),
             Shape::Cylinder(c) => c.contact(&(x - offset), r, t),

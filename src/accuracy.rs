@@ -1,0 +1,119 @@
+//! Run time against error for the time-step knob, on a deterministic observable: two hooked
+//! staples pulled apart by opposite loads (five staple weights each, gravity off), the gap
+//! between their centres of mass against time. Every time-step fraction runs to the same
+//! simulated time; the errors are the final gap's and the largest gap difference along the way
+//! from a fine reference run, relative to the reference's gap growth.
+
+use crate::geometry::StapleGeometry;
+use crate::stage::{ExplicitStaple, Pluviation};
+use crate::{Model, ModelParams, Stepper, World};
+use nalgebra::Vector3;
+use std::time::Instant;
+
+/// Simulated time of every run, s (100,000 steps at the default step).
+pub const DURATION_S: f64 = 0.068;
+
+/// Gap samples per run.
+pub const SAMPLES: usize = 100;
+
+/// One run of the study.
+#[derive(Debug, Clone, PartialEq)]
+pub struct KnobRun {
+    /// Time-step fraction of the critical step.
+    pub fraction: f64,
+    /// Time step, s.
+    pub dt: f64,
+    /// Steps taken.
+    pub steps: u64,
+    /// Wall time, s.
+    pub seconds: f64,
+    /// Centre-of-mass gap growth at each sample, m.
+    pub gap: Vec<f64>,
+}
+
+fn hooked_pair(fraction: f64) -> anyhow::Result<World> {
+    let yc = StapleGeometry::default().build()?.sphere_positions
+        [StapleGeometry::default().build()?.corner1]
+        .y;
+    let h = std::f64::consts::FRAC_1_SQRT_2;
+    let z0 = 15e-3;
+    let stage = Pluviation {
+        initial: vec![
+            ExplicitStaple {
+                theta_deg: 90.0,
+                position: [-3e-3, 0.0, z0 + 1e-3 - yc],
+                orientation: [h, h, 0.0, 0.0],
+            },
+            ExplicitStaple {
+                theta_deg: 90.0,
+                position: [yc, 0.0, z0],
+                orientation: [h, 0.0, 0.0, h],
+            },
+        ],
+        ..Default::default()
+    };
+    let params = ModelParams {
+        gravity: 0.0,
+        time_step_fraction: fraction,
+        ..Default::default()
+    };
+    let mut w = stage.build(Model::new(params, StapleGeometry::default())?)?;
+    w.boundaries.iter_mut().for_each(|b| b.active = false);
+    let per_sphere = 5.0 * 2.98e-5 * 9.81 / 54.0;
+    for i in 0..54 {
+        w.particles.external_force[i] = Vector3::new(-per_sphere, 0.0, 0.0);
+        w.particles.external_force[54 + i] = Vector3::new(per_sphere, 0.0, 0.0);
+    }
+    Ok(w)
+}
+
+fn com_gap(w: &World) -> f64 {
+    let p = &w.particles.position;
+    (p[54..].iter().map(|x| x.x).sum::<f64>() - p[..54].iter().map(|x| x.x).sum::<f64>()) / 54.0
+}
+
+/// Runs the hooked pair at `fraction` × the critical step to [`DURATION_S`].
+pub fn hooked_pull(fraction: f64) -> anyhow::Result<KnobRun> {
+    let mut w = hooked_pair(fraction)?;
+    let g0 = com_gap(&w);
+    let mut s = Stepper::new(&w);
+    let t = Instant::now();
+    let mut gap = Vec::with_capacity(SAMPLES);
+    for k in 1..=SAMPLES {
+        let target = DURATION_S * k as f64 / SAMPLES as f64;
+        let n = ((target - w.time) / w.dt).round().max(0.0) as u64;
+        s.run(&mut w, n);
+        if let Some(f) = s.take_failure() {
+            anyhow::bail!("fraction {fraction}: {f}");
+        }
+        gap.push(com_gap(&w) - g0);
+    }
+    Ok(KnobRun {
+        fraction,
+        dt: w.dt,
+        steps: w.step,
+        seconds: t.elapsed().as_secs_f64(),
+        gap,
+    })
+}
+
+/// |final gap − reference final gap| relative to the reference's final gap (the pair has
+/// hooked and stopped by then: this converges with the step, unlike the path through the
+/// sliding and catching, which is sensitive to every contact event).
+pub fn final_error(run: &KnobRun, reference: &KnobRun) -> f64 {
+    let (a, b) = (
+        run.gap.last().copied().unwrap_or(0.0),
+        reference.gap.last().copied().unwrap_or(0.0),
+    );
+    (a - b).abs() / b.abs().max(f64::MIN_POSITIVE)
+}
+
+/// Largest |gap − reference gap| relative to the reference's largest |gap|.
+pub fn relative_error(run: &KnobRun, reference: &KnobRun) -> f64 {
+    let scale = reference.gap.iter().fold(0.0f64, |m, g| m.max(g.abs()));
+    run.gap
+        .iter()
+        .zip(&reference.gap)
+        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))
+        / scale.max(f64::MIN_POSITIVE)
+}
