@@ -12,6 +12,8 @@ if [ -z "$job" ]; then
   exit 2
 fi
 echo "tangle task $job (SLURM job ${SLURM_JOB_ID}, restart ${SLURM_RESTART_COUNT:-0}) on $(hostname)"
+# The step loop uses as many threads as it is given CPUs (results do not depend on the count).
+export RAYON_NUM_THREADS="${SLURM_CPUS_PER_TASK:-1}"
 "$TANGLE" run "$TANGLE_PIPELINE" --out "$TANGLE_OUT" --only "$job" --jobs 1 &
 child=$!
 trap 'kill -TERM "$child" 2>/dev/null' TERM INT
