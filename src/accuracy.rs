@@ -4,10 +4,8 @@
 //! simulated time; the errors are the final gap's and the largest gap difference along the way
 //! from a fine reference run, relative to the reference's gap growth.
 
-use crate::geometry::StapleGeometry;
-use crate::stage::{ExplicitStaple, Pluviation};
-use crate::{Model, ModelParams, Stepper, World};
-use nalgebra::Vector3;
+use crate::Stepper;
+use crate::scene::hooked_pair::{com_gap, pulled_apart};
 use std::time::Instant;
 
 /// Simulated time of every run, s (100,000 steps at the default step).
@@ -31,50 +29,9 @@ pub struct KnobRun {
     pub gap: Vec<f64>,
 }
 
-fn hooked_pair(fraction: f64) -> anyhow::Result<World> {
-    let yc = StapleGeometry::default().build()?.sphere_positions
-        [StapleGeometry::default().build()?.corner1]
-        .y;
-    let h = std::f64::consts::FRAC_1_SQRT_2;
-    let z0 = 15e-3;
-    let stage = Pluviation {
-        initial: vec![
-            ExplicitStaple {
-                theta_deg: 90.0,
-                position: [-3e-3, 0.0, z0 + 1e-3 - yc],
-                orientation: [h, h, 0.0, 0.0],
-            },
-            ExplicitStaple {
-                theta_deg: 90.0,
-                position: [yc, 0.0, z0],
-                orientation: [h, 0.0, 0.0, h],
-            },
-        ],
-        ..Default::default()
-    };
-    let params = ModelParams {
-        gravity: 0.0,
-        time_step_fraction: fraction,
-        ..Default::default()
-    };
-    let mut w = stage.build(Model::new(params, StapleGeometry::default())?)?;
-    w.boundaries.iter_mut().for_each(|b| b.active = false);
-    let per_sphere = 5.0 * 2.98e-5 * 9.81 / 54.0;
-    for i in 0..54 {
-        w.particles.external_force[i] = Vector3::new(-per_sphere, 0.0, 0.0);
-        w.particles.external_force[54 + i] = Vector3::new(per_sphere, 0.0, 0.0);
-    }
-    Ok(w)
-}
-
-fn com_gap(w: &World) -> f64 {
-    let p = &w.particles.position;
-    (p[54..].iter().map(|x| x.x).sum::<f64>() - p[..54].iter().map(|x| x.x).sum::<f64>()) / 54.0
-}
-
 /// Runs the hooked pair at `fraction` × the critical step to [`DURATION_S`].
 pub fn hooked_pull(fraction: f64) -> anyhow::Result<KnobRun> {
-    let mut w = hooked_pair(fraction)?;
+    let mut w = pulled_apart(-3e-3, fraction)?;
     let g0 = com_gap(&w);
     let mut s = Stepper::new(&w);
     let t = Instant::now();

@@ -18,6 +18,17 @@ pub struct Energy {
     pub contact: f64,
 }
 
+/// Total kinetic energy, translation and spin, J.
+pub fn kinetic_energy(world: &World) -> f64 {
+    let p = &world.particles;
+    (0..p.len())
+        .map(|i| {
+            0.5 * p.mass[i] * p.velocity[i].norm_squared()
+                + 0.5 * p.inertia[i] * p.angular_velocity[i].norm_squared()
+        })
+        .sum()
+}
+
 impl Energy {
     /// Sum of all parts.
     pub fn total(&self) -> f64 {

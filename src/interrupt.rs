@@ -6,30 +6,21 @@
 //! from their input on resume. Nothing is set unless [`install`] was called, so library users and
 //! tests are never interrupted behind their back.
 
-use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{Arc, LazyLock};
 
 /// Exit code of a run that stopped on request after saving what it could; rerun to resume.
 pub const EXIT_INTERRUPTED: i32 = 3;
 
-static REQUESTED: AtomicBool = AtomicBool::new(false);
+/// The flag signal-hook sets from its handler (an atomic store: async-signal-safe).
+static REQUESTED: LazyLock<Arc<AtomicBool>> = LazyLock::new(|| Arc::new(AtomicBool::new(false)));
 static CHECKPOINTING: AtomicUsize = AtomicUsize::new(0);
 
 /// Routes SIGTERM and SIGINT to the stop flag (call once, from the binary).
 pub fn install() -> std::io::Result<()> {
-    let flag = Arc::new(AtomicBool::new(false));
     for sig in [signal_hook::consts::SIGTERM, signal_hook::consts::SIGINT] {
-        signal_hook::flag::register(sig, Arc::clone(&flag))?;
+        signal_hook::flag::register(sig, Arc::clone(&REQUESTED))?;
     }
-    // signal-hook sets its own Arc; mirror it into the static the stages read.
-    std::thread::Builder::new()
-        .name("tangle-signal".into())
-        .spawn(move || {
-            while !flag.load(Ordering::SeqCst) {
-                std::thread::sleep(std::time::Duration::from_millis(50));
-            }
-            REQUESTED.store(true, Ordering::SeqCst);
-        })?;
     Ok(())
 }
 

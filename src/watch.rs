@@ -14,6 +14,7 @@
 
 use crate::World;
 use crate::boundary::Shape;
+pub use crate::energy::kinetic_energy;
 use nalgebra::Vector3;
 
 /// Steps between checks (a check is one pass over the spheres: well under 1 % of the steps).
@@ -104,17 +105,6 @@ impl Default for Watch {
             critical_dt: f64::INFINITY,
         }
     }
-}
-
-/// Total kinetic energy (translation and spin), J.
-pub fn kinetic_energy(world: &World) -> f64 {
-    let p = &world.particles;
-    (0..p.len())
-        .map(|i| {
-            0.5 * p.mass[i] * p.velocity[i].norm_squared()
-                + 0.5 * p.inertia[i] * p.angular_velocity[i].norm_squared()
-        })
-        .sum()
 }
 
 impl Watch {
@@ -213,16 +203,8 @@ impl Watch {
                     .min(crate::timestep::DEFAULT_SAFETY * self.critical_dt),
             })
         };
-        for i in 0..p.len() {
-            let checks: [(&'static str, bool); 4] = [
-                ("position", finite(&p.position[i])),
-                ("velocity", finite(&p.velocity[i])),
-                ("angular velocity", finite(&p.angular_velocity[i])),
-                ("force", finite(&world.force[i]) && finite(&world.torque[i])),
-            ];
-            if let Some((what, _)) = checks.iter().find(|c| !c.1) {
-                return fail(Cause::NonFinite(what), i);
-            }
+        if let Some((i, what)) = first_non_finite(world) {
+            return fail(Cause::NonFinite(what), i);
         }
         let (lo, hi) = (
             self.lo - Vector3::repeat(self.margin),
@@ -266,6 +248,22 @@ impl Watch {
 
 fn finite(v: &Vector3<f64>) -> bool {
     v.iter().all(|x| x.is_finite())
+}
+
+/// The first sphere with a non-finite position, velocity, spin, force or torque, and which.
+pub fn first_non_finite(world: &World) -> Option<(usize, &'static str)> {
+    let p = &world.particles;
+    (0..p.len()).find_map(|i| {
+        [
+            ("position", finite(&p.position[i])),
+            ("velocity", finite(&p.velocity[i])),
+            ("angular velocity", finite(&p.angular_velocity[i])),
+            ("force", finite(&world.force[i]) && finite(&world.torque[i])),
+        ]
+        .into_iter()
+        .find(|c| !c.1)
+        .map(|(what, _)| (i, what))
+    })
 }
 
 fn staple_of(world: &World, sphere: usize) -> usize {

@@ -22,11 +22,10 @@ fn files(dir: &Path, prefix: &str) -> Vec<PathBuf> {
     let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
         .map(|r| r.filter_map(|e| e.ok().map(|e| e.path())).collect())
         .unwrap_or_default();
-    // States only: not the viewer's `*.view.h5` beside them.
     v.retain(|p| {
         p.file_name().is_some_and(|n| {
             let n = n.to_string_lossy();
-            n.ends_with(".h5") && !n.ends_with(".view.h5") && n.starts_with(prefix)
+            crate::pipeline::job::is_state_file(&n) && n.starts_with(prefix)
         })
     });
     v.sort();

@@ -123,18 +123,6 @@ fn quats(g: &Group, name: &str, q: &[UnitQuaternion<f64>]) -> hdf5::Result<()> {
     )
 }
 
-/// The first sphere whose state is not finite, if any (an unstable run must never be saved).
-fn first_non_finite(w: &World) -> Option<usize> {
-    let p = &w.particles;
-    let bad = |v: &Vector3<f64>| !v.iter().all(|x| x.is_finite());
-    (0..p.len()).find(|&i| {
-        bad(&p.position[i])
-            || bad(&p.velocity[i])
-            || bad(&p.angular_velocity[i])
-            || bad(&w.force[i])
-    })
-}
-
 /// Writes `world` with `meta` and `series` to `path` atomically (temporary file, sync, rename).
 /// A state with NaN or infinite values is refused and nothing is written.
 pub fn write_state(
@@ -143,11 +131,12 @@ pub fn write_state(
     meta: &StateMeta,
     series: &[Series],
 ) -> Result<(), CheckpointError> {
-    if let Some(i) = first_non_finite(world) {
+    // An unstable run must never be saved (the engine's watch usually stops it first).
+    if let Some((i, what)) = crate::watch::first_non_finite(world) {
         return Err(CheckpointError::Invalid {
             path: path.display().to_string(),
             message: format!(
-                "refusing to write a non-finite state: sphere {i} (staple {}) at step {}, t = {} s; \
+                "refusing to write a non-finite state: {what} of sphere {i} (staple {}) at step {}, t = {} s; \
                  the run became unstable — try a smaller time step",
                 world.particles.staple[i], world.step, world.time
             ),

@@ -43,6 +43,15 @@ pub fn chain_dirs(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
     Ok(v)
 }
 
+/// Whether a file name in a chain folder is a final stage state: not a viewer file
+/// (`*.view.h5`), a diagnostic (`failure_*`) or the transient vibration checkpoint.
+pub fn is_state_file(name: &str) -> bool {
+    name.ends_with(".h5")
+        && !name.ends_with(".view.h5")
+        && !name.starts_with("failure_")
+        && !name.starts_with("vibration_checkpoint")
+}
+
 /// FNV-1a 64-bit hash as 16 hex digits (stable across platforms and versions).
 pub fn fnv_hex(text: &str) -> String {
     let mut h: u64 = 0xcbf29ce484222325;

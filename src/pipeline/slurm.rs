@@ -132,11 +132,7 @@ pub fn estimate(spec: &PipelineSpec) -> Result<(String, String, String, String),
     let vibration = (spec.vibration.cycles as f64 + 1.0) / (spec.vibration.frequency * dt);
     let p = &spec.pull;
     let separation = spec.pluviation.container.length - 2.0 * p.inset;
-    let speed = if p.speed > 0.0 {
-        p.speed
-    } else {
-        0.01 * (spec.model.gravity * staple.crown_length).sqrt()
-    };
+    let speed = p.speed_for(spec.model.gravity, staple.crown_length);
     let pull = (2.0 * p.relax.max_time
         + p.insert_time
         + p.max_extension_ratio * separation / (2.0 * speed))

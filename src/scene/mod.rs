@@ -2,6 +2,7 @@
 
 pub mod container;
 pub mod file;
+pub mod hooked_pair;
 pub mod placement;
 
 pub use container::Container;

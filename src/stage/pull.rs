@@ -95,11 +95,20 @@ pub struct PullRecord {
 impl Pull {
     /// Rod-set speed, m/s.
     pub fn rod_speed(&self, world: &World) -> f64 {
+        self.speed_for(
+            world.model.params.gravity,
+            world.model.reference_staple.crown_length,
+        )
+    }
+
+    /// Rod-set speed for gravity `g` (m/s²) and crown length `l` (m): `speed`, or if that is 0
+    /// the quasi-static default 1 % of sqrt(g·l), m/s.
+    pub fn speed_for(&self, g: f64, l: f64) -> f64 {
         if self.speed > 0.0 {
-            return self.speed;
+            self.speed
+        } else {
+            0.01 * (g * l).sqrt()
         }
-        let l = world.model.reference_staple.crown_length;
-        0.01 * (world.model.params.gravity * l).sqrt()
     }
 
     /// Runs the whole pull on a settled or vibrated `world`, calling `at_snapshot(u/L, world)`.

@@ -67,14 +67,7 @@ pub fn bed_height(world: &World) -> f64 {
 
 /// Mean kinetic energy (translational + rotational) per staple, J.
 pub fn kinetic_per_staple(world: &World) -> f64 {
-    let p = &world.particles;
-    let total: f64 = (0..p.len())
-        .map(|i| {
-            0.5 * p.mass[i] * p.velocity[i].norm_squared()
-                + 0.5 * p.inertia[i] * p.angular_velocity[i].norm_squared()
-        })
-        .sum();
-    total / world.staples.len().max(1) as f64
+    crate::energy::kinetic_energy(world) / world.staples.len().max(1) as f64
 }
 
 impl Settling {

@@ -25,10 +25,7 @@ pub fn state_files(chain: &Path) -> std::io::Result<Vec<PathBuf>> {
             let n = p
                 .file_name()
                 .map_or(String::new(), |n| n.to_string_lossy().into_owned());
-            n.ends_with(".h5")
-                && !n.ends_with(".view.h5")
-                && !n.starts_with("vibration_checkpoint")
-                && !n.starts_with("failure_")
+            crate::pipeline::job::is_state_file(&n)
         })
         .collect();
     v.sort();
@@ -76,14 +73,13 @@ pub fn write_run_views(dir: &Path, reciprocal: bool) -> anyhow::Result<Vec<PathB
             }
         }
         // Pluviation and the N = 0 state share time 0: keep the vibration one.
+        if history
+            .iter()
+            .any(|(t, g)| *t == 0.0 && g.name != "pluviation")
+        {
+            history.retain(|(_, g)| g.name != "pluviation");
+        }
         history.sort_by(|a, b| a.0.total_cmp(&b.0));
-        history.dedup_by(|later, earlier| {
-            let same = later.0 == earlier.0;
-            if same {
-                std::mem::swap(later, earlier);
-            }
-            same
-        });
         if !history.is_empty() {
             let p = chain.join("history.xdmf");
             std::fs::write(&p, temporal_document("history", &history))?;

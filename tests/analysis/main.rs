@@ -4,9 +4,7 @@ use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 use tangle::analysis::entanglement::partners;
 use tangle::stage::{ExplicitStaple, Pluviation};
 
-#[path = "../common/hooked_pair.rs"]
-mod hooked_pair;
-use hooked_pair::crown_offset;
+use tangle::scene::hooked_pair::{self, crown_offset};
 
 fn quat(q: UnitQuaternion<f64>) -> [f64; 4] {
     [q.w, q.i, q.j, q.k]

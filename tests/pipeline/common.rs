@@ -110,3 +110,35 @@ pub fn dump(path: &Path) -> BTreeMap<String, Vec<u64>> {
     }
     m
 }
+
+/// Asserts that every `.h5` file of `a` whose relative path starts with `prefix` equals `b`'s,
+/// dataset by dataset and bit for bit (with an empty prefix: also that both hold the same
+/// files). Returns the number of files compared.
+pub fn assert_same_files(a: &Path, b: &Path, prefix: &str) -> usize {
+    let (da, db) = (dump_dir(a), dump_dir(b));
+    if prefix.is_empty() {
+        assert_eq!(
+            da.keys().collect::<Vec<_>>(),
+            db.keys().collect::<Vec<_>>(),
+            "same files in {} and {}",
+            a.display(),
+            b.display()
+        );
+    }
+    let mut n = 0;
+    for (file, content) in da.iter().filter(|(f, _)| f.starts_with(prefix)) {
+        let other = db
+            .get(file)
+            .unwrap_or_else(|| panic!("{file} missing from {}", b.display()));
+        assert_eq!(
+            content.keys().collect::<Vec<_>>(),
+            other.keys().collect::<Vec<_>>(),
+            "{file}: same datasets"
+        );
+        for (name, bits) in content {
+            assert!(bits == &other[name], "{file}: {name} differs");
+        }
+        n += 1;
+    }
+    n
+}

@@ -5,23 +5,6 @@
 use crate::common::*;
 use std::time::{Duration, Instant};
 
-fn same_files(a: &std::path::Path, b: &std::path::Path) {
-    let (da, db) = (dump_dir(a), dump_dir(b));
-    assert_eq!(
-        da.keys().collect::<Vec<_>>(),
-        db.keys().collect::<Vec<_>>(),
-        "same files"
-    );
-    for (file, content) in &da {
-        for (name, bits) in content {
-            assert!(
-                Some(bits) == db[file].get(name),
-                "{file}: {name} differs after stop and resume"
-            );
-        }
-    }
-}
-
 #[test]
 fn sigterm_saves_a_checkpoint_and_the_resumed_run_is_bit_identical() {
     let pipeline = input("good/tiny_long.toml");
@@ -103,5 +86,5 @@ fn sigterm_saves_a_checkpoint_and_the_resumed_run_is_bit_identical() {
         String::from_utf8_lossy(&again.stdout).contains("vibration_checkpoint.h5"),
         "the rerun resumes from the checkpoint"
     );
-    same_files(&a, &b);
+    assert_same_files(&a, &b, "");
 }

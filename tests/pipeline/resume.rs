@@ -44,26 +44,7 @@ fn sigkilled_and_resumed_run_is_bit_identical() {
     println!("uninterrupted run {full:.1} s; killed {kills} times");
     assert!(kills >= 2, "the kills must interrupt the run");
 
-    let (da, db) = (dump_dir(&a), dump_dir(&b));
-    assert_eq!(
-        da.keys().collect::<Vec<_>>(),
-        db.keys().collect::<Vec<_>>(),
-        "same files"
-    );
-    for (file, content) in &da {
-        let other = &db[file];
-        assert_eq!(
-            content.keys().collect::<Vec<_>>(),
-            other.keys().collect::<Vec<_>>(),
-            "{file}: same datasets"
-        );
-        for (name, bits) in content {
-            assert!(
-                bits == &other[name],
-                "{file}: {name} differs after kill and resume"
-            );
-        }
-    }
+    assert_same_files(&a, &b, "");
 
     let again = run(&pipeline, &b);
     assert!(again.status.success());

@@ -5,7 +5,7 @@
 //! Runs when `SLURM_CONF` points at a live cluster; otherwise says it was skipped, unless
 //! `TANGLE_REQUIRE_SLURM=1` (set by `make test`), where a missing cluster is a failure.
 
-use crate::common::{dump_dir, input, run, tangle, temp_dir};
+use crate::common::{assert_same_files, input, run, tangle, temp_dir};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -120,27 +120,6 @@ fn job(ids: &[(String, String)], stage: &str) -> String {
     ids.iter().find(|(s, _)| s == stage).unwrap().1.clone()
 }
 
-/// Asserts that every file of `a` under `prefix` equals `b`'s, bit for bit.
-fn same_files(a: &Path, b: &Path, prefix: &str) -> usize {
-    let (da, db) = (dump_dir(a), dump_dir(b));
-    let mut n = 0;
-    for (file, content) in da.iter().filter(|(f, _)| f.starts_with(prefix)) {
-        let other = db
-            .get(file)
-            .unwrap_or_else(|| panic!("{file} missing from {}", b.display()));
-        assert_eq!(
-            content.keys().collect::<Vec<_>>(),
-            other.keys().collect::<Vec<_>>(),
-            "{file}: same datasets"
-        );
-        for (name, bits) in content {
-            assert!(bits == &other[name], "{file}: {name} differs");
-        }
-        n += 1;
-    }
-    n
-}
-
 #[test]
 fn slurm_run_is_bit_identical_to_a_local_run() {
     let _one = CLUSTER.lock().unwrap_or_else(|e| e.into_inner());
@@ -159,7 +138,7 @@ fn slurm_run_is_bit_identical_to_a_local_run() {
     );
     assert!(s.values().all(|st| st == "COMPLETED"), "{s:?}");
     assert_eq!(s.len(), 2 * 4 + 1, "two tasks per stage and the analysis");
-    let n = same_files(a, &b, "");
+    let n = assert_same_files(a, &b, "");
     assert!(n >= 2 * 4, "compared {n} files");
 }
 
@@ -191,7 +170,7 @@ fn a_failed_task_cancels_only_its_own_descendants() {
         assert_eq!(seed2, want, "{stage}: seed 2");
     }
     assert!(!c.join("theta090.0_seed2/vibration_N000000.h5").exists());
-    let n = same_files(a, &c, "theta090.0_seed1");
+    let n = assert_same_files(a, &c, "theta090.0_seed1");
     assert!(n >= 4, "seed 1 compared {n} files");
     assert!(job(&ids, "vibration").parse::<u64>().is_ok());
 }
@@ -234,5 +213,5 @@ fn sigtermed_vibration_task_requeues_resumes_and_stays_bit_identical() {
         log.contains("vibration_checkpoint.h5) to 6"),
         "the requeued task resumed from the checkpoint: {log}"
     );
-    same_files(a, &d, "");
+    assert_same_files(a, &d, "");
 }

@@ -1,43 +1,17 @@
 //! Two hooked staples resist separation; two unhooked ones don't. Built by hand through
 //! `Pluviation::initial`; gravity off, opposite pulling forces on the two staples.
 
-use nalgebra::Vector3;
-use tangle::geometry::StapleGeometry;
-use tangle::stage::Pluviation;
+use tangle::Stepper;
+use tangle::scene::hooked_pair::{com_gap, pulled_apart};
 
-#[path = "../common/hooked_pair.rs"]
-mod hooked_pair;
-use tangle::{ModelParams, Stepper};
-
-/// Separation growth of the pair of `hooked_pair::upright_over_flat(a_shift)` pulled apart.
+/// Separation growth of the pair of `upright_over_flat(a_shift)` pulled apart by five staple
+/// weights each over 100,000 steps.
 fn separation_growth(a_shift: f64) -> f64 {
-    let stage = Pluviation {
-        initial: hooked_pair::upright_over_flat(a_shift),
-        ..Default::default()
-    };
-    let model = tangle::Model::new(
-        ModelParams {
-            gravity: 0.0,
-            ..Default::default()
-        },
-        StapleGeometry::default(),
-    )
-    .unwrap();
-    let mut w = stage.build(model).unwrap();
-    // Free space: the container would stop the unhooked staple.
-    w.boundaries.iter_mut().for_each(|b| b.active = false);
-    let per_sphere = 5.0 * 2.98e-5 * 9.81 / 54.0;
-    for i in 0..54 {
-        w.particles.external_force[i] = Vector3::new(-per_sphere, 0.0, 0.0);
-        w.particles.external_force[54 + i] = Vector3::new(per_sphere, 0.0, 0.0);
-    }
-    let com_gap = |w: &tangle::World| {
-        let p = &w.particles.position;
-        (p[54..].iter().map(|x| x.x).sum::<f64>() - p[..54].iter().map(|x| x.x).sum::<f64>()) / 54.0
-    };
+    let mut w = pulled_apart(a_shift, tangle::timestep::DEFAULT_SAFETY).unwrap();
     let g0 = com_gap(&w);
     let mut s = Stepper::new(&w);
     s.run(&mut w, 100_000);
+    assert!(s.failure().is_none(), "{:?}", s.failure());
     com_gap(&w) - g0
 }
 

@@ -119,7 +119,10 @@ fn violent_shaking_and_fast_rods_run_or_stop_cleanly() {
                 top * 1e3
             );
         }
-        Err(f) => println!("Γ = {:.0}: stopped cleanly: {f}", rec.gamma),
+        Err(f) => {
+            println!("Γ = {:.0}: stopped cleanly: {f}", rec.gamma);
+            assert!(f.to_string().contains("try a time step"), "{f}");
+        }
     }
     // Rods at 1 m/s, ~300 times the quasi-static default.
     let pull = Pull {
@@ -143,6 +146,9 @@ fn violent_shaking_and_fast_rods_run_or_stop_cleanly() {
                 rec.extension_ratio.last().unwrap()
             );
         }
-        Some(f) => println!("rods at 1 m/s: stopped cleanly: {f}"),
+        Some(f) => {
+            println!("rods at 1 m/s: stopped cleanly: {f}");
+            assert!(f.to_string().contains("try a time step"), "{f}");
+        }
     }
 }
