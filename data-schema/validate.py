@@ -39,7 +39,11 @@ def check(path):
         sizes = {"n": n, "n+1": n + 1, "4n": 4 * n, "s": f["staples/shape"].shape[0],
                  "s+1": f["staples/shape"].shape[0] + 1, "b": f["bonds/i"].shape[0],
                  "p": f["contacts/partner"].shape[0], "w": f["boundaries/force"].shape[0]}
-        for name, spec in SCHEMA["datasets"].items():
+        expected = dict(SCHEMA["datasets"])
+        for group, spec in SCHEMA["optional_groups"].items():
+            if group in f:
+                expected.update(spec["datasets"])
+        for name, spec in expected.items():
             if name not in f:
                 errors.append(f"missing dataset {name}")
                 continue

@@ -20,7 +20,11 @@ pub struct Energy {
 
 /// Total kinetic energy, translation and spin, J.
 pub fn kinetic_energy(world: &World) -> f64 {
-    let p = &world.particles;
+    sphere_kinetic_energy(&world.particles)
+}
+
+/// Translational plus spin kinetic energy of spheres, J.
+pub fn sphere_kinetic_energy(p: &crate::world::Particles) -> f64 {
     (0..p.len())
         .map(|i| {
             0.5 * p.mass[i] * p.velocity[i].norm_squared()

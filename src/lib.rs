@@ -27,6 +27,7 @@ pub mod neighbor;
 pub mod output;
 pub mod parallel;
 pub mod pipeline;
+pub mod rigid;
 pub mod scene;
 pub mod stage;
 pub mod step;

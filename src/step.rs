@@ -44,6 +44,8 @@ pub struct Stepper {
     /// Each boundary's displacement and velocity at the evaluation's time (once per step, not
     /// once per sphere: a sinusoid's sine was 12 % of a vibrating step).
     boundary_motion: Vec<(Vector3<f64>, Vector3<f64>)>,
+    /// Rigid staples only: each body's force and torque about its centre of mass.
+    body_loads: Vec<(Vector3<f64>, Vector3<f64>)>,
     /// The self-check run every `watch.every` steps and at the end of each [`Stepper::run`].
     pub watch: Watch,
     failure: Option<Failure>,
@@ -136,6 +138,9 @@ impl Stepper {
 
     /// Advances `world` by one time step.
     pub fn step(&mut self, world: &mut World) {
+        if world.rigid.is_some() {
+            return self.step_rigid(world);
+        }
         if !world.forces_current {
             self.compute_forces(world);
         }
@@ -146,6 +151,38 @@ impl Stepper {
         world.step += 1;
         self.compute_forces(world);
         half_kick(world, 0.5 * dt);
+    }
+
+    /// One velocity Verlet step of rigid staples: the bodies are kicked and drifted, and their
+    /// spheres placed from them before each force evaluation and after the last kick.
+    fn step_rigid(&mut self, world: &mut World) {
+        if !world.forces_current {
+            self.compute_forces(world);
+        }
+        let dt = world.dt;
+        self.rigid_kick(world, 0.5 * dt);
+        let bodies = world.rigid.as_mut().expect("rigid world");
+        bodies.drift(dt);
+        bodies.place_spheres(&mut world.particles, true);
+        world.time += dt;
+        world.step += 1;
+        self.compute_forces(world);
+        self.rigid_kick(world, 0.5 * dt);
+        let bodies = world.rigid.as_ref().expect("rigid world");
+        bodies.place_spheres(&mut world.particles, false);
+    }
+
+    /// Sums the sphere loads into body loads and kicks the bodies by `h` seconds of them.
+    fn rigid_kick(&mut self, world: &mut World, h: f64) {
+        let bodies = world.rigid.as_mut().expect("rigid world");
+        bodies.loads(
+            &world.staples,
+            &world.particles,
+            &world.force,
+            &world.torque,
+            &mut self.body_loads,
+        );
+        bodies.kick(&self.body_loads, h);
     }
 
     /// Evaluates forces and torques at the world's current state into `world.force/torque`.
@@ -191,14 +228,16 @@ impl Stepper {
         let pair_moduli = PairEffective::sphere_sphere(&mat, 1.0, 1.0, &mat, 1.0, 1.0);
         let wall_moduli = PairEffective::sphere_wall(&mat, 1.0, 1.0, &mat);
 
-        // Pass 1: bonds.
+        // Pass 1: bonds (rigid staples have none to evaluate).
+        let bonded = world.rigid.is_none();
+        let bonds: &[crate::bond::Bond] = if bonded { bonds } else { &[] };
         bonds
             .par_iter()
             .zip(self.bond_out.par_iter_mut())
             .for_each(|(b, out)| {
                 *out = b.force(&p.bond_kinematics(b.i as usize, b.j as usize));
             });
-        if !self.bond_out.is_empty() {
+        if bonded && !self.bond_out.is_empty() {
             let worst = par_max(&self.bond_out, |o| o.strain.abs());
             *max_bond_strain = max_bond_strain.max(worst);
         }
@@ -283,7 +322,12 @@ impl Stepper {
             .for_each(|(i, (((f_out, t_out), slots), wall_out))| {
                 let mut f = p.mass[i] * (gravity - drag * p.velocity[i]) + p.external_force[i];
                 let mut tq = p.external_torque[i] - (drag * p.inertia[i]) * p.angular_velocity[i];
-                for &e in &bond_entry[bond_first[i] as usize..bond_first[i + 1] as usize] {
+                let my_bonds = if bonded {
+                    &bond_entry[bond_first[i] as usize..bond_first[i + 1] as usize]
+                } else {
+                    &[]
+                };
+                for &e in my_bonds {
                     let o = &bond_out[(e >> 1) as usize];
                     if e & 1 == 0 {
                         f -= o.force_j;

@@ -178,6 +178,9 @@ pub struct World {
     pub step: u64,
     /// Largest |axial bond strain| seen so far.
     pub max_bond_strain: f64,
+    /// Rigid-body state when staples are simulated as rigid bodies ([`crate::rigid`]); the
+    /// bonds are then kept but not evaluated.
+    pub rigid: Option<crate::rigid::RigidBodies>,
 }
 
 /// Initial rigid-body placement of a staple.
@@ -229,6 +232,7 @@ impl World {
             time: 0.0,
             step: 0,
             max_bond_strain: 0.0,
+            rigid: None,
         }
     }
 
@@ -273,6 +277,7 @@ impl World {
     /// Adds a staple of `shape` (wire mass shared equally by its spheres), bonds at rest.
     /// Returns its staple index.
     pub fn add_staple(&mut self, shape: &StapleShape, at: &Placement) -> usize {
+        assert!(self.rigid.is_none(), "add staples before making them rigid");
         let shape_id = match self.staples.shapes.iter().position(|s| s == shape) {
             Some(k) => k,
             None => {
@@ -321,6 +326,10 @@ impl World {
         radius: f64,
         mass: f64,
     ) -> usize {
+        assert!(
+            self.rigid.is_none(),
+            "add spheres before making staples rigid"
+        );
         let staple = self.staples.len() as u32;
         let index = self.particles.len();
         self.push_sphere(

@@ -326,6 +326,24 @@ fn write_file(path: &Path, w: &World, meta: &StateMeta, series: &[Series]) -> hd
         .with_data(&Array1::from(names))
         .create("name")?;
 
+    if let Some(r) = &w.rigid {
+        let g = f.create_group("rigid")?;
+        vec3s(&g, "position", &r.position, "m")?;
+        quats(&g, "orientation", &r.orientation)?;
+        vec3s(&g, "velocity", &r.velocity, "m/s")?;
+        vec3s(&g, "angular_momentum", &r.angular_momentum, "kg m^2/s")?;
+        ds1(&g, "mass", &r.mass, "kg")?;
+        vec3s(&g, "principal_inertia", &r.principal_inertia, "kg m^2")?;
+        ds1(
+            &g,
+            "frozen",
+            &r.frozen.iter().map(|&b| b as u8).collect::<Vec<_>>(),
+            "1",
+        )?;
+        vec3s(&g, "sphere_offset", &r.offset, "m")?;
+        quats(&g, "sphere_orientation", &r.sphere_orientation)?;
+    }
+
     for s in series {
         let g = f.create_group(&s.group)?;
         for (name, units, values) in &s.columns {
@@ -522,6 +540,30 @@ fn read_body(f: &hdf5::File) -> hdf5::Result<Body> {
     };
     let boundary_force = read_vec3(&g, "force")?;
 
+    let rigid = if f.link_exists("rigid") {
+        let g = f.group("rigid")?;
+        let frozen: Vec<u8> = read_1(&g, "frozen")?;
+        let r = crate::rigid::RigidBodies {
+            position: read_vec3(&g, "position")?,
+            orientation: read_quat(&g, "orientation")?,
+            velocity: read_vec3(&g, "velocity")?,
+            angular_momentum: read_vec3(&g, "angular_momentum")?,
+            mass: read_1(&g, "mass")?,
+            principal_inertia: read_vec3(&g, "principal_inertia")?,
+            frozen: frozen.iter().map(|&b| b != 0).collect(),
+            offset: read_vec3(&g, "sphere_offset")?,
+            sphere_orientation: read_quat(&g, "sphere_orientation")?,
+        };
+        if r.len() != staples.len() || r.offset.len() != n || r.sphere_orientation.len() != n {
+            return Ok(Err(
+                "rigid/* do not match the staple and sphere counts".into()
+            ));
+        }
+        Some(r)
+    } else {
+        None
+    };
+
     let mut series = Vec::new();
     for group in ["pluviation", "vibration", "pull"] {
         if f.link_exists(group) {
@@ -566,6 +608,7 @@ fn read_body(f: &hdf5::File) -> hdf5::Result<Body> {
         time: num("time")?,
         step: int("step")?,
         max_bond_strain: num("max_bond_strain")?,
+        rigid,
     };
     Ok(Ok(StateFile {
         world,
@@ -617,6 +660,15 @@ mod tests {
 
     #[test]
     fn state_round_trips_bit_for_bit() {
+        round_trip(crate::rigid::StapleModel::Flexible);
+    }
+
+    #[test]
+    fn rigid_state_round_trips_bit_for_bit() {
+        round_trip(crate::rigid::StapleModel::Rigid);
+    }
+
+    fn round_trip(model: crate::rigid::StapleModel) {
         let mut w = World::new(Model::paper(), 1e-7, 1e-4);
         let shape = crate::geometry::StapleGeometry::default().build().unwrap();
         let q = UnitQuaternion::from_scaled_axis(Vector3::new(0.3, 0.2, -0.1));
@@ -631,7 +683,9 @@ mod tests {
         );
         let mut s = crate::Stepper::new(&w);
         s.run(&mut w, 50);
-        let dir = std::env::temp_dir().join(format!("tangle-rt-{}", std::process::id()));
+        w.set_staple_model(model);
+        crate::Stepper::new(&w).run(&mut w, 50);
+        let dir = std::env::temp_dir().join(format!("tangle-rt-{model:?}-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("rt.h5");
         let meta = test_meta();
@@ -640,6 +694,8 @@ mod tests {
         let mut a = w.clone();
         let mut b = back.world;
         assert_eq!(b.step, a.step);
+        assert_eq!(b.rigid, a.rigid);
+        assert_eq!(b.staple_model(), model);
         crate::Stepper::new(&a).run(&mut a, 100);
         crate::Stepper::new(&b).run(&mut b, 100);
         let bits = |w: &World| {

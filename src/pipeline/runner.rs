@@ -200,6 +200,33 @@ fn say(progress: &Progress, chain: &Chain, msg: &str) {
     progress.line(&format!("[{}] {msg}", chain.label()));
 }
 
+/// Puts `world` on the stage's staple model, saying what the rigid fit changed.
+fn switch_model(
+    chain: &Chain,
+    world: &mut World,
+    model: crate::rigid::StapleModel,
+    stage: &str,
+    progress: &Progress,
+) {
+    let from = world.staple_model();
+    if let Some(r) = world.set_staple_model(model) {
+        say(
+            progress,
+            chain,
+            &format!(
+                "{stage}: staples made rigid, dt = {:.3e} s (velocity residual rms {:.2e} m/s, max {:.2e} m/s; kinetic energy of deformation dropped {:.2e} J)",
+                world.dt, r.velocity_rms, r.velocity_max, r.kinetic_energy_lost
+            ),
+        );
+    } else if from != model {
+        say(
+            progress,
+            chain,
+            &format!("{stage}: staples made flexible, dt = {:.3e} s", world.dt),
+        );
+    }
+}
+
 fn run_pluviation(chain: &Chain, progress: &Progress) -> Result<(), Stop> {
     let bar = progress.job(chain.label(), "stage", 1);
     let t = Instant::now();
@@ -280,6 +307,13 @@ fn run_vibration(
     }
     let file = read_state(&start.1).map_err(ckerr)?;
     let mut world = file.world;
+    switch_model(
+        chain,
+        &mut world,
+        chain.vibration.staple_model,
+        "vibration",
+        progress,
+    );
     let mut rec = vibration_record(&file.series);
     let max = chain.vibration.cycles;
     say(
@@ -375,6 +409,7 @@ fn run_pull(chain: &Chain, n: u64, progress: &Progress) -> Result<(), Stop> {
     let t = Instant::now();
     let file = read_state(&chain.vibration_file(n)).map_err(ckerr)?;
     let mut world: World = file.world;
+    switch_model(chain, &mut world, chain.pull.staple_model, "pull", progress);
     let hash = chain.pull_hash();
     let mut failure: Option<String> = None;
     say(progress, chain, &format!("pull from N = {n}"));

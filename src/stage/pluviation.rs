@@ -4,6 +4,7 @@
 use super::settle::{SettleRecord, Settling, bed_height};
 use crate::boundary::Motion;
 use crate::geometry::StapleGeometry;
+use crate::rigid::StapleModel;
 use crate::scene::{Container, PlacementError, random_placements};
 use crate::{Model, Placement, World};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
@@ -39,6 +40,9 @@ pub struct Pluviation {
     pub seed: u64,
     /// When the bed counts as settled, and the time limit (an error if reached).
     pub settling: Settling,
+    /// Staple model of this stage: `flexible` (bonded spheres, the paper's) or `rigid`.
+    #[serde(default, skip_serializing_if = "StapleModel::is_flexible")]
+    pub staple_model: StapleModel,
 }
 
 impl Default for Pluviation {
@@ -51,6 +55,7 @@ impl Default for Pluviation {
             drop_top: 0.0,
             seed: 1,
             settling: Settling::default(),
+            staple_model: StapleModel::Flexible,
         }
     }
 }
@@ -153,6 +158,8 @@ impl Pluviation {
         for b in self.container.boundaries(Motion::Fixed) {
             world.add_boundary(b);
         }
+        // Staples are built at rest in their shapes, so going rigid changes nothing but dt.
+        world.set_staple_model(self.staple_model);
         Ok(world)
     }
 

@@ -13,6 +13,7 @@
 
 use super::settle::{SettleRecord, Settling};
 use crate::boundary::{Boundary, Cylinder, Motion, Shape};
+use crate::rigid::StapleModel;
 use crate::scene::Container;
 use crate::{Stepper, World};
 use nalgebra::Vector3;
@@ -42,6 +43,9 @@ pub struct Pull {
     pub sample_every: f64,
     /// Hand out full snapshots at these u/L.
     pub snapshots: Vec<f64>,
+    /// Staple model of this stage: `flexible` (bonded spheres, the paper's) or `rigid`.
+    #[serde(default, skip_serializing_if = "StapleModel::is_flexible")]
+    pub staple_model: StapleModel,
 }
 
 impl Default for Pull {
@@ -60,6 +64,7 @@ impl Default for Pull {
             max_extension_ratio: 3.0,
             sample_every: 0.005,
             snapshots: vec![0.5, 1.0, 2.0, 3.0],
+            staple_model: StapleModel::Flexible,
         }
     }
 }
@@ -123,6 +128,7 @@ impl Pull {
         mut at_snapshot: impl FnMut(f64, &World),
         mut on_sample: impl FnMut(f64),
     ) -> PullRecord {
+        world.set_staple_model(self.staple_model);
         for b in world.boundaries.iter_mut() {
             if Container::NAMES.contains(&b.name.as_str()) {
                 b.motion = Motion::Fixed;

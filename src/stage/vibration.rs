@@ -10,6 +10,7 @@
 
 use super::settle::{bed_height, kinetic_per_staple};
 use crate::boundary::Motion;
+use crate::rigid::StapleModel;
 use crate::scene::Container;
 use crate::watch::Failure;
 use crate::{Stepper, World};
@@ -28,6 +29,9 @@ pub struct Vibration {
     pub cycles: u64,
     /// Samples of the record per cycle.
     pub samples_per_cycle: u32,
+    /// Staple model of this stage: `flexible` (bonded spheres, the paper's) or `rigid`.
+    #[serde(default, skip_serializing_if = "StapleModel::is_flexible")]
+    pub staple_model: StapleModel,
 }
 
 impl Default for Vibration {
@@ -37,6 +41,7 @@ impl Default for Vibration {
             frequency: 20.0,
             cycles: 10,
             samples_per_cycle: 20,
+            staple_model: StapleModel::Flexible,
         }
     }
 }
@@ -121,6 +126,7 @@ impl Vibration {
         stops: &[u64],
         mut at_stop: impl FnMut(u64, &World, &VibrationRecord),
     ) -> Result<bool, Failure> {
+        world.set_staple_model(self.staple_model);
         let t0 = self.start(world);
         let mut stepper = Stepper::new(world);
         rec.steps_per_cycle = 1.0 / (self.frequency * world.dt);

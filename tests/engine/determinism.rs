@@ -4,17 +4,22 @@ use crate::conservation::box_scene;
 use nalgebra::Vector3;
 use tangle::Stepper;
 use tangle::contact::{ContactKinematics, ContactLaw, ContactMaterial, PairEffective};
+use tangle::rigid::StapleModel;
 
 /// Runs the scene; also returns how many chunks ended with pair and with wall contacts.
-fn run_with_threads(threads: usize) -> (tangle::World, usize, usize) {
+fn run_with_threads(threads: usize, model: StapleModel) -> (tangle::World, usize, usize) {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .unwrap();
     pool.install(|| {
-        let mut w = box_scene(tangle::Model::paper(), 6, 11);
+        // Rigid staples keep bouncing (no bond damping), so more of them are needed for
+        // pair contacts to be open at the chunk ends.
+        let staples = if model == StapleModel::Rigid { 12 } else { 6 };
+        let mut w = box_scene(tangle::Model::paper(), staples, 11);
         // Thrown down so that staples hit the floor and each other within the run.
         w.particles.velocity.iter_mut().for_each(|v| v.z -= 1.5);
+        w.set_staple_model(model);
         let mut s = Stepper::new(&w);
         let (mut pairs, mut walls) = (0, 0);
         for _ in 0..30 {
@@ -32,14 +37,25 @@ fn run_with_threads(threads: usize) -> (tangle::World, usize, usize) {
 
 #[test]
 fn states_are_bit_identical_for_1_2_and_3_threads() {
-    let (a, pairs, walls) = run_with_threads(1);
-    println!("determinism scene: pair contacts in {pairs}/30 chunks, wall contacts in {walls}/30");
+    bit_identical_across_threads(StapleModel::Flexible);
+}
+
+#[test]
+fn rigid_states_are_bit_identical_for_1_2_and_3_threads() {
+    bit_identical_across_threads(StapleModel::Rigid);
+}
+
+fn bit_identical_across_threads(model: StapleModel) {
+    let (a, pairs, walls) = run_with_threads(1, model);
+    println!(
+        "determinism scene ({model:?}): pair contacts in {pairs}/30 chunks, wall contacts in {walls}/30"
+    );
     assert!(
         pairs > 0 && walls > 0,
         "the scene must exercise both kinds of contact"
     );
     for threads in [2, 3] {
-        let (b, _, _) = run_with_threads(threads);
+        let (b, _, _) = run_with_threads(threads, model);
         let bits = |w: &tangle::World| -> Vec<u64> {
             let p = &w.particles;
             p.position

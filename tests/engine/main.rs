@@ -8,4 +8,5 @@ mod friction;
 mod impact;
 mod lammps;
 mod rest;
+mod rigid;
 mod watch;

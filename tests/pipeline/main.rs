@@ -5,5 +5,6 @@ mod branching;
 mod common;
 mod interrupt;
 mod resume;
+mod rigid;
 mod schema;
 mod unstable;

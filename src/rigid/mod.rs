@@ -1,0 +1,276 @@
+//! Rigid staples: each staple one rigid body made of its spheres (issue 7).
+//!
+//! A rigid staple keeps its spheres in [`crate::world::Particles`], placed from the body after
+//! every drift, so contacts, walls, rods, the watch, checkpoints and analysis see spheres exactly
+//! as for flexible staples. What goes is the bond network and its stiffness: the time step is set
+//! by the contacts alone ([`crate::timestep::TimeStepLimits::contact`]), about 4.7× the flexible
+//! one for the paper's staple.
+//!
+//! A body's shape is frozen from its spheres when it becomes rigid ([`RigidBodies::from_spheres`]):
+//! positions are kept (to round-off), velocities are replaced by the best-fit rigid motion (momentum and
+//! angular momentum conserved, the residual reported). Going back to flexible keeps every sphere's
+//! state as the body placed it, and the bonds resume from the deformation they had.
+
+pub mod mass;
+pub mod rotation;
+mod switch;
+
+use crate::parallel::MIN_LEN;
+use crate::world::{Particles, Staples};
+use nalgebra::{Matrix3, UnitQuaternion, Vector3};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// How a stage simulates its staples.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum StapleModel {
+    /// Spheres joined by elastic bonds (the paper's model).
+    #[default]
+    Flexible,
+    /// One rigid body per staple.
+    Rigid,
+}
+
+impl StapleModel {
+    /// True for the default (left out of stored configurations, so hashes do not change).
+    pub fn is_flexible(&self) -> bool {
+        *self == StapleModel::Flexible
+    }
+}
+
+/// State and constants of the rigid bodies, one entry per staple (structure of arrays), plus
+/// each sphere's place in its body.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct RigidBodies {
+    /// Centre of mass, m.
+    pub position: Vec<Vector3<f64>>,
+    /// Orientation of the principal frame (principal → world).
+    pub orientation: Vec<UnitQuaternion<f64>>,
+    /// Centre-of-mass velocity, m/s.
+    pub velocity: Vec<Vector3<f64>>,
+    /// Angular momentum about the centre of mass, world frame, kg·m²/s.
+    pub angular_momentum: Vec<Vector3<f64>>,
+    /// Mass, kg.
+    pub mass: Vec<f64>,
+    /// Principal moments of inertia, kg·m².
+    pub principal_inertia: Vec<Vector3<f64>>,
+    /// A body with a frozen sphere does not move.
+    pub frozen: Vec<bool>,
+    /// Per sphere: its centre in its body's principal frame, m.
+    pub offset: Vec<Vector3<f64>>,
+    /// Per sphere: its orientation relative to its body's (kept for the bond frames).
+    pub sphere_orientation: Vec<UnitQuaternion<f64>>,
+}
+
+/// What freezing flexible staples into rigid bodies changed.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ConversionResidual {
+    /// Largest change of a sphere centre (round-off of rebuilding it from its body), m.
+    pub position_max: f64,
+    /// Root-mean-square difference between each sphere's velocity and the rigid fit's, m/s.
+    pub velocity_rms: f64,
+    /// Largest such difference, m/s.
+    pub velocity_max: f64,
+    /// Kinetic energy before minus after (the deformation modes' share), J.
+    pub kinetic_energy_lost: f64,
+}
+
+impl RigidBodies {
+    /// Number of bodies.
+    pub fn len(&self) -> usize {
+        self.position.len()
+    }
+
+    /// True when there are none.
+    pub fn is_empty(&self) -> bool {
+        self.position.is_empty()
+    }
+
+    /// Freezes every staple of `p` into a rigid body, in place: positions are kept, velocities
+    /// and spins become the rigid motion with the staple's momentum and angular momentum.
+    pub fn from_spheres(staples: &Staples, p: &mut Particles) -> (Self, ConversionResidual) {
+        let mut b = RigidBodies::default();
+        let before = crate::energy::sphere_kinetic_energy(p);
+        for k in 0..staples.len() {
+            let r = staples.spheres(k);
+            let props = mass::mass_properties(
+                &p.position[r.clone()],
+                &p.mass[r.clone()],
+                &p.inertia[r.clone()],
+            );
+            let momentum: Vector3<f64> = r.clone().map(|i| p.mass[i] * p.velocity[i]).sum();
+            let v = momentum / props.mass;
+            let l: Vector3<f64> = r
+                .clone()
+                .map(|i| {
+                    let arm = p.position[i] - props.centre;
+                    p.mass[i] * arm.cross(&(p.velocity[i] - v))
+                        + p.inertia[i] * p.angular_velocity[i]
+                })
+                .sum();
+            let inverse = props.orientation.inverse();
+            for i in r.clone() {
+                b.sphere_orientation.push(inverse * p.orientation[i]);
+            }
+            b.offset.extend(props.offsets);
+            b.position.push(props.centre);
+            b.orientation.push(props.orientation);
+            b.velocity.push(v);
+            b.angular_momentum.push(l);
+            b.mass.push(props.mass);
+            b.principal_inertia.push(props.principal_inertia);
+            b.frozen.push(r.clone().any(|i| p.frozen[i]));
+        }
+        let old_velocity = p.velocity.clone();
+        let old_position = p.position.clone();
+        b.place_spheres(p, true);
+        let position_max = old_position
+            .iter()
+            .zip(&p.position)
+            .map(|(a, b)| (a - b).norm())
+            .fold(0.0, f64::max);
+        let (mut sum2, mut max) = (0.0f64, 0.0f64);
+        for (old, new) in old_velocity.iter().zip(&p.velocity) {
+            let d = (old - new).norm();
+            sum2 += d * d;
+            max = max.max(d);
+        }
+        let residual = ConversionResidual {
+            position_max,
+            velocity_rms: (sum2 / p.len().max(1) as f64).sqrt(),
+            velocity_max: max,
+            kinetic_energy_lost: before - crate::energy::sphere_kinetic_energy(p),
+        };
+        (b, residual)
+    }
+
+    /// Each body's rotation matrix and world angular velocity (once per step, not per sphere).
+    fn frames(&self) -> Vec<(Matrix3<f64>, Vector3<f64>)> {
+        (0..self.len())
+            .into_par_iter()
+            .with_min_len(MIN_LEN)
+            .map(|k| {
+                let q = &self.orientation[k];
+                let w = rotation::angular_velocity(
+                    q,
+                    &self.angular_momentum[k],
+                    &self.principal_inertia[k],
+                );
+                (q.to_rotation_matrix().into_inner(), w)
+            })
+            .collect()
+    }
+
+    /// Sets every sphere's velocity and spin from its body, and with `positions` also its
+    /// centre and orientation.
+    pub fn place_spheres(&self, p: &mut Particles, positions: bool) {
+        let frames = self.frames();
+        let Particles {
+            position,
+            velocity,
+            orientation,
+            angular_velocity,
+            staple,
+            ..
+        } = p;
+        let staple = &*staple;
+        position
+            .par_iter_mut()
+            .zip(velocity.par_iter_mut())
+            .zip(orientation.par_iter_mut())
+            .zip(angular_velocity.par_iter_mut())
+            .enumerate()
+            .with_min_len(MIN_LEN)
+            .for_each(|(i, (((x, v), q), w))| {
+                let k = staple[i] as usize;
+                let (r, omega) = &frames[k];
+                let arm = r * self.offset[i];
+                if positions {
+                    *x = self.position[k] + arm;
+                    *q = self.orientation[k] * self.sphere_orientation[i];
+                }
+                *v = self.velocity[k] + omega.cross(&arm);
+                *w = *omega;
+            });
+    }
+
+    /// Sums sphere forces `force` (N) and torques `torque` (N·m) into each body's force and
+    /// torque about its centre of mass, in ascending sphere order (thread-count independent).
+    pub fn loads(
+        &self,
+        staples: &Staples,
+        p: &Particles,
+        force: &[Vector3<f64>],
+        torque: &[Vector3<f64>],
+        out: &mut Vec<(Vector3<f64>, Vector3<f64>)>,
+    ) {
+        out.clear();
+        (0..self.len())
+            .into_par_iter()
+            .with_min_len(MIN_LEN)
+            .map(|k| {
+                let c = self.position[k];
+                staples
+                    .spheres(k)
+                    .fold((Vector3::zeros(), Vector3::zeros()), |(f, t), i| {
+                        (
+                            f + force[i],
+                            t + (p.position[i] - c).cross(&force[i]) + torque[i],
+                        )
+                    })
+            })
+            .collect_into_vec(out);
+    }
+
+    /// Velocity Verlet's half kick: v += F/m·h, L += τ·h.
+    pub fn kick(&mut self, loads: &[(Vector3<f64>, Vector3<f64>)], h: f64) {
+        let (mass, frozen) = (&self.mass, &self.frozen);
+        self.velocity
+            .par_iter_mut()
+            .zip(self.angular_momentum.par_iter_mut())
+            .enumerate()
+            .with_min_len(MIN_LEN)
+            .for_each(|(k, (v, l))| {
+                if frozen[k] {
+                    *v = Vector3::zeros();
+                    *l = Vector3::zeros();
+                } else {
+                    *v += loads[k].0 * (h / mass[k]);
+                    *l += loads[k].1 * h;
+                }
+            });
+    }
+
+    /// Velocity Verlet's drift: x += v·dt and the free rotation of [`rotation::free_rotation`].
+    pub fn drift(&mut self, dt: f64) {
+        let (velocity, momentum, inertia) = (
+            &self.velocity,
+            &self.angular_momentum,
+            &self.principal_inertia,
+        );
+        self.position
+            .par_iter_mut()
+            .zip(self.orientation.par_iter_mut())
+            .enumerate()
+            .with_min_len(MIN_LEN)
+            .for_each(|(k, (x, q))| {
+                *x += velocity[k] * dt;
+                *q = rotation::free_rotation(*q, &momentum[k], &inertia[k], dt);
+            });
+    }
+
+    /// Translational plus rotational kinetic energy of the bodies, J.
+    pub fn kinetic_energy(&self) -> f64 {
+        (0..self.len())
+            .map(|k| {
+                0.5 * self.mass[k] * self.velocity[k].norm_squared()
+                    + rotation::rotational_energy(
+                        &self.orientation[k],
+                        &self.angular_momentum[k],
+                        &self.principal_inertia[k],
+                    )
+            })
+            .sum()
+    }
+}
