@@ -5,6 +5,7 @@
 //! from a fine reference run, relative to the reference's gap growth.
 
 use crate::Stepper;
+use crate::rigid::StapleModel;
 use crate::scene::hooked_pair::{com_gap, pulled_apart};
 use std::time::Instant;
 
@@ -17,7 +18,9 @@ pub const SAMPLES: usize = 100;
 /// One run of the study.
 #[derive(Debug, Clone, PartialEq)]
 pub struct KnobRun {
-    /// Time-step fraction of the critical step.
+    /// Staple model of the run.
+    pub model: StapleModel,
+    /// Time-step fraction of the critical step (of the model: rigid staples' is the contacts').
     pub fraction: f64,
     /// Time step, s.
     pub dt: f64,
@@ -29,9 +32,15 @@ pub struct KnobRun {
     pub gap: Vec<f64>,
 }
 
-/// Runs the hooked pair at `fraction` × the critical step to [`DURATION_S`].
+/// Runs the hooked pair of flexible staples at `fraction` × the critical step to [`DURATION_S`].
 pub fn hooked_pull(fraction: f64) -> anyhow::Result<KnobRun> {
+    hooked_pull_as(StapleModel::Flexible, fraction)
+}
+
+/// Runs the hooked pair with `model` staples at `fraction` × that model's critical step.
+pub fn hooked_pull_as(model: StapleModel, fraction: f64) -> anyhow::Result<KnobRun> {
     let mut w = pulled_apart(-3e-3, fraction)?;
+    w.set_staple_model(model);
     let g0 = com_gap(&w);
     let mut s = Stepper::new(&w);
     let t = Instant::now();
@@ -46,6 +55,7 @@ pub fn hooked_pull(fraction: f64) -> anyhow::Result<KnobRun> {
         gap.push(com_gap(&w) - g0);
     }
     Ok(KnobRun {
+        model,
         fraction,
         dt: w.dt,
         steps: w.step,

@@ -24,18 +24,36 @@ pub fn bench_world(scene: BenchScene, staples: usize, seed: u64) -> anyhow::Resu
     };
     let mut world = stage.build(Model::paper())?;
     if scene == BenchScene::Vibration {
-        let v = Vibration::default();
-        let motion = Motion::Sinusoid {
-            axis: Vector3::z(),
-            amplitude: v.amplitude,
-            frequency: v.frequency,
-            start_time: 0.0,
-        };
-        for b in world.boundaries.iter_mut() {
-            b.motion = motion;
-        }
+        shake(&mut world);
     }
     Ok(world)
+}
+
+/// A stored state (a settled bed, say) as the benchmark world; for the vibration scene its
+/// container starts vibrating now (bottom and side walls, as in the vibration stage).
+pub fn bench_world_from_state(scene: BenchScene, path: &std::path::Path) -> anyhow::Result<World> {
+    let mut world = crate::checkpoint::read_state(path)?.world;
+    if scene == BenchScene::Vibration {
+        shake(&mut world);
+    }
+    Ok(world)
+}
+
+fn shake(world: &mut World) {
+    let v = Vibration::default();
+    let motion = Motion::Sinusoid {
+        axis: Vector3::z(),
+        amplitude: v.amplitude,
+        frequency: v.frequency,
+        start_time: world.time,
+    };
+    for b in world
+        .boundaries
+        .iter_mut()
+        .filter(|b| crate::scene::Container::NAMES.contains(&b.name.as_str()))
+    {
+        b.motion = motion;
+    }
 }
 
 /// Result of one timed run.

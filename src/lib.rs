@@ -23,6 +23,7 @@ pub mod energy;
 pub mod geometry;
 pub mod interrupt;
 pub mod model;
+pub mod model_study;
 pub mod neighbor;
 pub mod output;
 pub mod parallel;

@@ -4,11 +4,12 @@
 //! one staple never touch each other: consecutive ones overlap by construction (spacing = diameter)
 //! and are joined by a bond, and non-consecutive ones could only meet if a staple folded back on
 //! itself, which the bond stiffness (E·l²/(m·g) = 1e8) rules out under the loads of the protocol.
-//! The list is rebuilt only when some sphere has moved more than half the skin since the last
-//! build, which guarantees no touching pair is missing in between.
+//! The list is rebuilt only when the two staples that moved most since the last build, relative
+//! to the mean displacement, have together moved more than the skin, which guarantees no
+//! touching pair is missing in between (and a bed moving as a block does not rebuild).
 
 use crate::parallel::{MIN_LEN, for_each_segment_mut};
-use crate::world::{ContactStore, Particles};
+use crate::world::{ContactStore, Particles, Staples};
 use nalgebra::Vector3;
 use rayon::prelude::*;
 
@@ -59,16 +60,45 @@ impl Grid {
 
 impl NeighborList {
     /// True when the list must be rebuilt before forces are computed.
-    pub fn needs_rebuild(&self, positions: &[Vector3<f64>], skin: f64) -> bool {
+    pub fn needs_rebuild(&self, positions: &[Vector3<f64>], staples: &Staples, skin: f64) -> bool {
         if !self.built || self.reference.len() != positions.len() {
             return true;
         }
-        let limit = 0.25 * skin * skin;
-        positions
-            .par_iter()
-            .zip(self.reference.par_iter())
-            .with_min_len(MIN_LEN)
-            .any(|(x, r)| (x - r).norm_squared() > limit)
+        // A pair's distance changes by |Δx_i − Δx_j| ≤ |Δx_i − u| + |Δx_j − u| for any common
+        // shift u, and only spheres of different staples pair up. So with u the bed's mean
+        // displacement (a vibrating bed moves as a block), rebuild once the two staples that
+        // moved most relative to it add up to the skin.
+        let reference = &self.reference;
+        let sums: Vec<Vector3<f64>> = (0..staples.len())
+            .into_par_iter()
+            .with_min_len(16)
+            .map(|k| {
+                staples
+                    .spheres(k)
+                    .map(|i| positions[i] - reference[i])
+                    .sum()
+            })
+            .collect();
+        let shift = sums.iter().sum::<Vector3<f64>>() / positions.len().max(1) as f64;
+        let largest = |k: usize| {
+            staples
+                .spheres(k)
+                .map(|i| (positions[i] - reference[i] - shift).norm_squared())
+                .fold(0.0, f64::max)
+        };
+        let (first, second) = (0..staples.len())
+            .into_par_iter()
+            .with_min_len(16)
+            .map(|k| (largest(k), 0.0))
+            .reduce(
+                || (0.0, 0.0),
+                |a, b| {
+                    let mut v = [a.0, a.1, b.0, b.1];
+                    v.sort_by(|x, y| y.total_cmp(x));
+                    (v[0], v[1])
+                },
+            );
+        first.sqrt() + second.sqrt() > skin
     }
 
     /// Rebuilds the pair list in `store`, carrying each surviving pair's history.

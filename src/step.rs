@@ -39,13 +39,26 @@ pub struct Stepper {
     bond_first: Vec<u32>,
     bond_entry: Vec<u32>,
     wall_out: Vec<WallOut>,
+    /// Entries of `wall_out` in use per sphere (the reduction reads only those).
+    wall_count: Vec<u8>,
     wall_partial: Vec<Vector3<f64>>,
     bonds_seen: usize,
     /// Each boundary's displacement and velocity at the evaluation's time (once per step, not
     /// once per sphere: a sinusoid's sine was 12 % of a vibrating step).
     boundary_motion: Vec<(Vector3<f64>, Vector3<f64>)>,
+    /// Per staple, a bit per boundary its bounding sphere reaches this step (all bits when
+    /// there are more than 64 boundaries): spheres skip the boundaries their staple cannot
+    /// touch, which is most of them in a box (the walls were 13 % of a rigid step).
+    staple_reach: Vec<u64>,
+    /// `staple_reach` of the previous evaluation: a boundary a staple touched then may hold
+    /// wall history to clear now; a staple with no bit in either skips its boundaries.
+    staple_reach_before: Vec<u64>,
     /// Rigid staples only: each body's force and torque about its centre of mass.
     body_loads: Vec<(Vector3<f64>, Vector3<f64>)>,
+    /// The step whose forces `body_loads` sums (the next step's first half kick reuses it).
+    body_loads_step: Option<u64>,
+    /// Rigid staples only: each body's rotation matrix and angular velocity.
+    body_frames: Vec<(nalgebra::Matrix3<f64>, Vector3<f64>)>,
     /// The self-check run every `watch.every` steps and at the end of each [`Stepper::run`].
     pub watch: Watch,
     failure: Option<Failure>,
@@ -158,23 +171,28 @@ impl Stepper {
     fn step_rigid(&mut self, world: &mut World) {
         if !world.forces_current {
             self.compute_forces(world);
+            self.body_loads_step = None;
         }
         let dt = world.dt;
-        self.rigid_kick(world, 0.5 * dt);
+        if self.body_loads_step != Some(world.step) {
+            self.sum_body_loads(world);
+        }
         let bodies = world.rigid.as_mut().expect("rigid world");
+        bodies.kick(&self.body_loads, 0.5 * dt);
         bodies.drift(dt);
-        bodies.place_spheres(&mut world.particles, true);
+        bodies.place_spheres_with(&mut world.particles, true, &mut self.body_frames);
         world.time += dt;
         world.step += 1;
         self.compute_forces(world);
-        self.rigid_kick(world, 0.5 * dt);
-        let bodies = world.rigid.as_ref().expect("rigid world");
-        bodies.place_spheres(&mut world.particles, false);
+        self.sum_body_loads(world);
+        let bodies = world.rigid.as_mut().expect("rigid world");
+        bodies.kick(&self.body_loads, 0.5 * dt);
+        bodies.place_spheres_with(&mut world.particles, false, &mut self.body_frames);
     }
 
-    /// Sums the sphere loads into body loads and kicks the bodies by `h` seconds of them.
-    fn rigid_kick(&mut self, world: &mut World, h: f64) {
-        let bodies = world.rigid.as_mut().expect("rigid world");
+    /// Sums the sphere loads of the current evaluation into body loads.
+    fn sum_body_loads(&mut self, world: &World) {
+        let bodies = world.rigid.as_ref().expect("rigid world");
         bodies.loads(
             &world.staples,
             &world.particles,
@@ -182,7 +200,7 @@ impl Stepper {
             &world.torque,
             &mut self.body_loads,
         );
-        bodies.kick(&self.body_loads, h);
+        self.body_loads_step = Some(world.step);
     }
 
     /// Evaluates forces and torques at the world's current state into `world.force/torque`.
@@ -197,7 +215,7 @@ impl Stepper {
         }
         if self
             .neighbors
-            .needs_rebuild(&world.particles.position, world.skin)
+            .needs_rebuild(&world.particles.position, &world.staples, world.skin)
         {
             self.neighbors
                 .rebuild(&world.particles, world.skin, &mut world.contacts);
@@ -205,6 +223,7 @@ impl Stepper {
         let World {
             model,
             particles: p,
+            staples,
             bonds,
             boundaries,
             contacts,
@@ -310,16 +329,34 @@ impl Stepper {
                 .map(|b| (b.motion.offset(t), b.velocity(t))),
         );
         let boundary_motion = &self.boundary_motion;
+        std::mem::swap(&mut self.staple_reach, &mut self.staple_reach_before);
+        // A new stepper knows nothing of the history slots: all bits, so the first evaluation
+        // looks at every boundary.
+        self.staple_reach_before.resize(staples.len(), u64::MAX);
+        self.staple_reach.resize(staples.len(), u64::MAX);
+        if boundaries.len() <= 64 {
+            self.staple_reach
+                .par_iter_mut()
+                .enumerate()
+                .with_min_len(16)
+                .for_each(|(k, mask)| {
+                    *mask =
+                        reachable_boundaries(p, staples.spheres(k), boundaries, boundary_motion, t);
+                });
+        }
+        let (staple_reach, staple_reach_before) = (&self.staple_reach, &self.staple_reach_before);
         self.wall_out
             .resize(p.len(), [(WallSlot::EMPTY, Vector3::zeros()); WALL_SLOTS]);
+        self.wall_count.resize(p.len(), 0);
         force
             .par_iter_mut()
             .zip(torque.par_iter_mut())
             .zip(wall_contacts.par_iter_mut())
             .zip(self.wall_out.par_iter_mut())
+            .zip(self.wall_count.par_iter_mut())
             .enumerate()
             .with_min_len(MIN_LEN)
-            .for_each(|(i, (((f_out, t_out), slots), wall_out))| {
+            .for_each(|(i, ((((f_out, t_out), slots), wall_out), wall_count))| {
                 let mut f = p.mass[i] * (gravity - drag * p.velocity[i]) + p.external_force[i];
                 let mut tq = p.external_torque[i] - (drag * p.inertia[i]) * p.angular_velocity[i];
                 let my_bonds = if bonded {
@@ -351,11 +388,20 @@ impl Stepper {
                         tq += o.torque_j;
                     }
                 }
-                *wall_out = [(WallSlot::EMPTY, Vector3::zeros()); WALL_SLOTS];
-                let (fw, tw) = boundary_forces(
+                let k = p.staple[i] as usize;
+                if staple_reach[k] | staple_reach_before[k] == 0 {
+                    // No boundary within reach, now or at the last evaluation, so no history
+                    // to clear either.
+                    *wall_count = 0;
+                    *f_out = f;
+                    *t_out = tq;
+                    return;
+                }
+                let (fw, tw, n) = boundary_forces(
                     i,
                     p,
                     boundaries,
+                    staple_reach[k],
                     boundary_motion,
                     slots,
                     wall_out,
@@ -364,6 +410,7 @@ impl Stepper {
                     t,
                     dt,
                 );
+                *wall_count = n as u8;
                 *f_out = f + fw;
                 *t_out = tq + tw;
             });
@@ -380,12 +427,11 @@ impl Stepper {
             self.wall_partial
                 .par_chunks_mut(nb)
                 .zip(self.wall_out.par_chunks(REDUCTION_CHUNK))
-                .for_each(|(acc, outs)| {
-                    for out in outs {
-                        for &(b, f) in out {
-                            if b != WallSlot::EMPTY {
-                                acc[b as usize] -= f;
-                            }
+                .zip(self.wall_count.par_chunks(REDUCTION_CHUNK))
+                .for_each(|((acc, outs), counts)| {
+                    for (out, &n) in outs.iter().zip(counts) {
+                        for &(b, f) in &out[..n as usize] {
+                            acc[b as usize] -= f;
                         }
                     }
                 });
@@ -399,13 +445,43 @@ impl Stepper {
     }
 }
 
-/// Contacts of sphere `i` with every active boundary; updates its history slots.
+/// Bit b set when boundary b is active and overlaps the bounding sphere of `spheres` (centred
+/// on their mean, reaching every sphere's surface, plus 1 nm against round-off): no sphere of
+/// the staple can touch a boundary whose bit is clear.
+fn reachable_boundaries(
+    p: &crate::world::Particles,
+    spheres: std::ops::Range<usize>,
+    boundaries: &[crate::boundary::Boundary],
+    motion: &[(Vector3<f64>, Vector3<f64>)],
+    t: f64,
+) -> u64 {
+    let n = spheres.len();
+    if n == 0 {
+        return 0;
+    }
+    let centre = p.position[spheres.clone()].iter().sum::<Vector3<f64>>() / n as f64;
+    let reach = spheres
+        .map(|i| (p.position[i] - centre).norm() + p.radius[i])
+        .fold(0.0, f64::max)
+        + 1e-9;
+    let mut mask = 0u64;
+    for (b, wall) in boundaries.iter().enumerate() {
+        if wall.active && wall.may_touch(&motion[b].0, t, &centre, reach) {
+            mask |= 1 << b;
+        }
+    }
+    mask
+}
+
+/// Contacts of sphere `i` with every active boundary in `reach` (a bit per boundary); updates
+/// its history slots.
 #[allow(clippy::too_many_arguments)]
 #[inline]
 fn boundary_forces(
     i: usize,
     p: &crate::world::Particles,
     boundaries: &[crate::boundary::Boundary],
+    reach: u64,
     motion: &[(Vector3<f64>, Vector3<f64>)],
     slots: &mut [WallSlot; WALL_SLOTS],
     wall_out: &mut WallOut,
@@ -413,14 +489,14 @@ fn boundary_forces(
     wall_moduli: &PairEffective,
     t: f64,
     dt: f64,
-) -> (Vector3<f64>, Vector3<f64>) {
+) -> (Vector3<f64>, Vector3<f64>, usize) {
     let mut f = Vector3::zeros();
     let mut tq = Vector3::zeros();
     let mut touched = [false; WALL_SLOTS];
     let (x, r) = (p.position[i], p.radius[i]);
     let mut n_out = 0;
     for (b, wall) in boundaries.iter().enumerate() {
-        if !wall.active {
+        if !wall.active || (b < 64 && reach & (1 << b) == 0) {
             continue;
         }
         let (offset, velocity) = &motion[b];
@@ -470,11 +546,11 @@ fn boundary_forces(
         }
     }
     for (s, slot) in slots.iter_mut().enumerate() {
-        if !touched[s] {
+        if !touched[s] && slot.boundary != WallSlot::EMPTY {
             *slot = WallSlot::FREE;
         }
     }
-    (f, tq)
+    (f, tq, n_out)
 }
 
 fn half_kick(world: &mut World, h: f64) {

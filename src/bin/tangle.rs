@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 use tangle::bench::{BenchScene, bench_world, time_steps};
 use tangle::output::{write_series_csv, write_state_csv};
+use tangle::rigid::StapleModel;
 use tangle::scene::file::SceneFile;
 
 #[derive(Parser)]
@@ -171,6 +172,25 @@ enum BenchCommand {
         #[arg(long, default_value = "runs/accuracy")]
         out: PathBuf,
     },
+    /// Rigid against flexible staples over seeds: packing fraction, ⟨T⟩ after the vibration,
+    /// pull strengths (⟨ln F_s⟩), with 95 % confidence intervals, and each stage's wall time.
+    Models {
+        /// Pipeline whose pluviation, vibration and pull settings are used.
+        #[arg(long, default_value = "pipelines/quick.toml")]
+        pipeline: PathBuf,
+        /// Crown–leg angle, degrees.
+        #[arg(long, default_value_t = 90.0)]
+        theta: f64,
+        /// Realisation seeds.
+        #[arg(long, value_delimiter = ',', default_value = "1,2,3,4,5,6")]
+        seeds: Vec<u64>,
+        /// Vibration cycles before the pull.
+        #[arg(long, default_value_t = 2)]
+        cycles: u64,
+        /// Output folder (rigid_vs_flexible.csv and .md).
+        #[arg(long, default_value = "runs/accuracy")]
+        out: PathBuf,
+    },
     /// Sweeps the time step over fractions of the critical step on a small bed, each for a long
     /// run with the engine's watch on, and prints where it stays stable and where it fails.
     Stability {
@@ -211,6 +231,16 @@ enum BenchCommand {
         /// Worker threads (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
+        /// Staple model to step (rigid: one body per staple, the contact-limited time step).
+        #[arg(long, value_enum, default_value_t = StapleModel::Flexible)]
+        model: StapleModel,
+        /// Start from this stored state (e.g. a settled pluviation.h5) instead of the loose
+        /// column; `--staples` and `--seed` are then ignored.
+        #[arg(long)]
+        state: Option<PathBuf>,
+        /// Neighbour-list skin, m (default: the scene's, a quarter sphere diameter).
+        #[arg(long)]
+        skin: Option<f64>,
     },
 }
 
@@ -697,61 +727,174 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     out,
                 },
         } => {
-            use tangle::accuracy::{final_error, hooked_pull, relative_error};
+            use tangle::accuracy::{final_error, hooked_pull, hooked_pull_as, relative_error};
             std::fs::create_dir_all(&out)?;
             let r = hooked_pull(reference)?;
             println!(
-                "reference: fraction {reference}, dt {:.3e} s, {} steps, {:.2} s wall, gap growth {:.3e} m",
+                "reference: flexible, fraction {reference}, dt {:.3e} s, {} steps, {:.2} s wall, gap growth {:.3e} m",
                 r.dt,
                 r.steps,
                 r.seconds,
                 r.gap.last().unwrap_or(&0.0)
             );
             let mut csv = String::from(
-                "time_step_fraction,dt_s,steps,wall_s,final_gap_error,path_error,outcome\n",
+                "staple_model,time_step_fraction,dt_s,steps,wall_s,final_gap_error,path_error,outcome\n",
             );
-            let mut points = Vec::new();
             println!(
-                "{:>8} {:>11} {:>8} {:>8} {:>12} {:>12}",
-                "fraction", "dt (s)", "steps", "wall s", "final error", "path error"
+                "{:>9} {:>8} {:>11} {:>8} {:>8} {:>12} {:>12}",
+                "model", "fraction", "dt (s)", "steps", "wall s", "final error", "path error"
             );
-            for f in fractions {
-                match hooked_pull(f) {
-                    Ok(k) => {
-                        let (e, p) = (final_error(&k, &r), relative_error(&k, &r));
-                        println!(
-                            "{f:>8.3} {:>11.3e} {:>8} {:>8.3} {e:>12.3e} {p:>12.3e}",
-                            k.dt, k.steps, k.seconds
-                        );
-                        csv.push_str(&format!(
-                            "{f},{:e},{},{:.4},{e:e},{p:e},stable\n",
-                            k.dt, k.steps, k.seconds
-                        ));
-                        points.push((k.seconds, e.max(1e-16).log10()));
-                    }
-                    Err(e) => {
-                        println!("{f:>8.3}  unstable: {e}");
-                        csv.push_str(&format!("{f},,,,,,unstable\n"));
+            let mut curves = Vec::new();
+            // Rigid staples' critical step is the contacts' alone, so their fractions are of a
+            // step ~4.7x the flexible one.
+            for model in [StapleModel::Flexible, StapleModel::Rigid] {
+                let mut points = Vec::new();
+                for &f in &fractions {
+                    let name = format!("{model:?}").to_lowercase();
+                    match hooked_pull_as(model, f) {
+                        Ok(k) => {
+                            let (e, p) = (final_error(&k, &r), relative_error(&k, &r));
+                            println!(
+                                "{name:>9} {f:>8.3} {:>11.3e} {:>8} {:>8.3} {e:>12.3e} {p:>12.3e}",
+                                k.dt, k.steps, k.seconds
+                            );
+                            csv.push_str(&format!(
+                                "{name},{f},{:e},{},{:.4},{e:e},{p:e},stable\n",
+                                k.dt, k.steps, k.seconds
+                            ));
+                            points.push((k.seconds, e.max(1e-16).log10()));
+                        }
+                        Err(e) => {
+                            println!("{name:>9} {f:>8.3}  unstable: {e}");
+                            csv.push_str(&format!("{name},{f},,,,,,unstable\n"));
+                        }
                     }
                 }
-            }
-            std::fs::write(out.join("accuracy_time_step.csv"), csv)?;
-            let plot = tangle::analysis::figures::Plot {
-                title: "Hooked-pair pull-out: time step against error".into(),
-                x_label: "wall time (s)".into(),
-                y_label: "log10 relative gap error".into(),
-                curves: vec![tangle::analysis::figures::Curve {
-                    label: "time_step_fraction (reference 0.025)".into(),
+                curves.push(tangle::analysis::figures::Curve {
+                    label: format!(
+                        "{model:?} staples, time_step_fraction (reference: flexible {reference})"
+                    ),
                     points,
                     markers: true,
                     error: None,
-                }],
+                });
+            }
+            std::fs::write(out.join("accuracy_time_step.csv"), csv)?;
+            let plot = tangle::analysis::figures::Plot {
+                title: "Hooked-pair pull-out: time step and staple model against error".into(),
+                x_label: "wall time (s)".into(),
+                y_label: "log10 relative gap error".into(),
+                curves,
             };
             tangle::analysis::figures::save(&plot, &out.join("accuracy_time_step"))?;
             println!(
                 "wrote {}/accuracy_time_step.csv, .png and .svg",
                 out.display()
             );
+        }
+        Command::Bench {
+            which:
+                BenchCommand::Models {
+                    pipeline,
+                    theta,
+                    seeds,
+                    cycles,
+                    out,
+                },
+        } => {
+            use tangle::model_study::{difference_ci95, mean_ci95, run_chain};
+            let spec = tangle::pipeline::spec::PipelineSpec::load(&pipeline)
+                .map_err(|e| BadInput(e.to_string()))?;
+            std::fs::create_dir_all(&out)?;
+            let mut csv = String::from(
+                "staple_model,seed,packing_fraction,mean_T,peaks,mean_ln_strength,peak_force_N,wall_pluviation_s,wall_vibration_s,wall_pull_s,steps_pluviation,steps_vibration,steps_pull\n",
+            );
+            let mut results = Vec::new();
+            for model in [StapleModel::Flexible, StapleModel::Rigid] {
+                for &seed in &seeds {
+                    let r = run_chain(&spec, theta, seed, cycles, model)?;
+                    let name = format!("{model:?}").to_lowercase();
+                    println!(
+                        "{name} seed {seed}: packing {:.4}, <T> {:.3}, {} peaks, <ln F> {:.3}, wall {:.1}/{:.1}/{:.1} s",
+                        r.packing_fraction,
+                        r.mean_t,
+                        r.strengths.len(),
+                        r.mean_ln_strength(),
+                        r.wall_s[0],
+                        r.wall_s[1],
+                        r.wall_s[2]
+                    );
+                    csv.push_str(&format!(
+                        "{name},{seed},{:.6},{:.6},{},{:.6},{:.6e},{:.3},{:.3},{:.3},{},{},{}\n",
+                        r.packing_fraction,
+                        r.mean_t,
+                        r.strengths.len(),
+                        r.mean_ln_strength(),
+                        r.peak_force,
+                        r.wall_s[0],
+                        r.wall_s[1],
+                        r.wall_s[2],
+                        r.steps[0],
+                        r.steps[1],
+                        r.steps[2]
+                    ));
+                    results.push(r);
+                }
+            }
+            std::fs::write(out.join("rigid_vs_flexible.csv"), &csv)?;
+            let of = |m: StapleModel,
+                      f: &dyn Fn(&tangle::model_study::ChainResult) -> f64|
+             -> Vec<f64> {
+                results.iter().filter(|r| r.model == m).map(f).collect()
+            };
+            let (fl, ri) = (StapleModel::Flexible, StapleModel::Rigid);
+            let mut md = format!(
+                "# Rigid against flexible staples\n\n`tangle bench models --pipeline {} --theta {theta} --seeds {} --cycles {cycles}`: \
+                 every stage with one staple model, {} seeds each; mean ± 95 % confidence half-width over seeds \
+                 (Student's t; the difference by Welch).\n\n\
+                 | observable | flexible | rigid | rigid − flexible |\n|---|---|---|---|\n",
+                pipeline.display(),
+                seeds
+                    .iter()
+                    .map(|s| s.to_string())
+                    .collect::<Vec<_>>()
+                    .join(","),
+                seeds.len()
+            );
+            type Getter = Box<dyn Fn(&tangle::model_study::ChainResult) -> f64>;
+            let rows: Vec<(&str, Getter)> = vec![
+                (
+                    "packing fraction after pluviation",
+                    Box::new(|r| r.packing_fraction),
+                ),
+                ("⟨T⟩ after the vibration", Box::new(|r| r.mean_t)),
+                (
+                    "⟨ln F_s⟩ of the pull (F in N)",
+                    Box::new(|r| r.mean_ln_strength()),
+                ),
+                ("largest pull force (mN)", Box::new(|r| 1e3 * r.peak_force)),
+                ("peaks per pull", Box::new(|r| r.strengths.len() as f64)),
+            ];
+            for (name, get) in &rows {
+                let (a, b) = (of(fl, get.as_ref()), of(ri, get.as_ref()));
+                let ((ma, ha), (mb, hb)) = (mean_ci95(&a), mean_ci95(&b));
+                let (d, hd) = difference_ci95(&b, &a);
+                md.push_str(&format!(
+                    "| {name} | {ma:.4} ± {ha:.4} | {mb:.4} ± {hb:.4} | {d:+.4} ± {hd:.4} |\n"
+                ));
+            }
+            md.push_str("\n| stage | flexible wall s (mean) | rigid wall s (mean) | flexible / rigid |\n|---|---|---|---|\n");
+            for (k, stage) in ["pluviation", "vibration", "pull"].iter().enumerate() {
+                let (a, b) = (of(fl, &|r| r.wall_s[k]), of(ri, &|r| r.wall_s[k]));
+                let (ma, mb) = (mean_ci95(&a).0, mean_ci95(&b).0);
+                md.push_str(&format!(
+                    "| {stage} | {ma:.2} | {mb:.2} | {:.2} |\n",
+                    ma / mb
+                ));
+            }
+            std::fs::write(out.join("rigid_vs_flexible.md"), &md)?;
+            println!("{md}");
+            println!("wrote {}/rigid_vs_flexible.csv and .md", out.display());
         }
         Command::Bench {
             which: BenchCommand::Entanglement { staples, seed },
@@ -773,6 +916,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     warmup,
                     seed,
                     threads,
+                    model,
+                    state,
+                    skin,
                 },
         } => {
             if let Some(t) = threads {
@@ -780,12 +926,21 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     .num_threads(t)
                     .build_global()?;
             }
-            let mut world = bench_world(scene, staples, seed)?;
+            let mut world = match &state {
+                Some(path) => tangle::bench::bench_world_from_state(scene, path)?,
+                None => bench_world(scene, staples, seed)?,
+            };
+            world.set_staple_model(model);
+            if let Some(s) = skin {
+                world.skin = s;
+            }
             println!(
-                "scene {scene:?}: {staples} staples, {} spheres, {} bonds, dt {:.4e} s, {} threads",
+                "scene {scene:?} ({model:?} staples): {} staples, {} spheres, {} bonds, dt {:.4e} s, skin {:.3e} m, {} threads",
+                world.staples.len(),
                 world.particles.len(),
                 world.bonds.len(),
                 world.dt,
+                world.skin,
                 rayon::current_num_threads()
             );
             let r = time_steps(&mut world, warmup, steps);
@@ -795,6 +950,11 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 r.seconds,
                 r.steps as f64 / r.seconds,
                 r.rebuilds
+            );
+            let per_simulated_second = r.seconds / (r.steps as f64 * world.dt);
+            println!(
+                "wall time per simulated second: {per_simulated_second:.4e} s ({:.4e} s per 20 Hz vibration cycle)",
+                per_simulated_second / 20.0
             );
             println!("sphere-steps/s: {:.4e}", r.sphere_steps_per_second());
         }

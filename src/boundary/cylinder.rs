@@ -51,7 +51,8 @@ impl Cylinder {
         self.radius * ((t - self.grow_start) / self.grow_duration).clamp(0.0, 1.0)
     }
 
-    fn radial(&self, x: &Vector3<f64>) -> Vector3<f64> {
+    /// Component of `x − point` perpendicular to the axis, m.
+    pub fn radial(&self, x: &Vector3<f64>) -> Vector3<f64> {
         let d = x - self.point;
         d - d.dot(&self.axis) * self.axis
     }

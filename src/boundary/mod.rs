@@ -80,6 +80,21 @@ impl Boundary {
         }
     }
 
+    /// Whether a sphere of radius `r` at `x` could touch the boundary (displaced by `offset`)
+    /// at time `t`: true whenever [`Boundary::contact_displaced`] would find an overlap, so a
+    /// bounding sphere's false rules out everything inside it.
+    #[inline]
+    pub fn may_touch(&self, offset: &Vector3<f64>, t: f64, x: &Vector3<f64>, r: f64) -> bool {
+        let x = x - offset;
+        match &self.shape {
+            Shape::Plane(p) => p.distance(&x) < r,
+            Shape::Cylinder(c) => {
+                let rod = c.radius_at(t);
+                rod > 0.0 && c.radial(&x).norm_squared() < (rod + r) * (rod + r)
+            }
+        }
+    }
+
     /// Velocity of the boundary's surface at time `t`, m/s (rigid translation).
     #[inline]
     pub fn velocity(&self, t: f64) -> Vector3<f64> {

@@ -15,6 +15,8 @@ pub mod mass;
 pub mod rotation;
 mod switch;
 
+pub use switch::{FLEXIBLE_SKIN_DIAMETERS, RIGID_SKIN_DIAMETERS};
+
 use crate::parallel::MIN_LEN;
 use crate::world::{Particles, Staples};
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
@@ -22,7 +24,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// How a stage simulates its staples.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum StapleModel {
     /// Spheres joined by elastic bonds (the paper's model).
@@ -145,8 +147,9 @@ impl RigidBodies {
         (b, residual)
     }
 
-    /// Each body's rotation matrix and world angular velocity (once per step, not per sphere).
-    fn frames(&self) -> Vec<(Matrix3<f64>, Vector3<f64>)> {
+    /// Each body's rotation matrix and world angular velocity into `out` (once per step, not
+    /// per sphere).
+    fn frames(&self, out: &mut Vec<(Matrix3<f64>, Vector3<f64>)>) {
         (0..self.len())
             .into_par_iter()
             .with_min_len(MIN_LEN)
@@ -159,13 +162,25 @@ impl RigidBodies {
                 );
                 (q.to_rotation_matrix().into_inner(), w)
             })
-            .collect()
+            .collect_into_vec(out);
     }
 
     /// Sets every sphere's velocity and spin from its body, and with `positions` also its
     /// centre and orientation.
     pub fn place_spheres(&self, p: &mut Particles, positions: bool) {
-        let frames = self.frames();
+        self.place_spheres_with(p, positions, &mut Vec::new());
+    }
+
+    /// [`RigidBodies::place_spheres`] with caller-owned scratch for the body frames (the
+    /// stepper's, so that a step allocates nothing).
+    pub fn place_spheres_with(
+        &self,
+        p: &mut Particles,
+        positions: bool,
+        frames: &mut Vec<(Matrix3<f64>, Vector3<f64>)>,
+    ) {
+        self.frames(frames);
+        let frames = &*frames;
         let Particles {
             position,
             velocity,

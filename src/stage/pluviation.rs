@@ -130,7 +130,11 @@ impl Pluviation {
             shapes.push(sh);
         }
         let dt = crate::timestep::default_dt(&model, &shapes);
-        let mut world = World::new(model, dt, 0.25 * self.staple.sphere_diameter);
+        let mut world = World::new(
+            model,
+            dt,
+            crate::rigid::FLEXIBLE_SKIN_DIAMETERS * self.staple.sphere_diameter,
+        );
         if !hand.is_empty() {
             for (sh, p) in &hand {
                 world.add_staple(sh, p);
