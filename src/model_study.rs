@@ -14,11 +14,23 @@ use crate::stage::VibrationRecord;
 use statrs::distribution::{ContinuousCDF, StudentsT};
 use std::time::Instant;
 
-/// What one (model, seed) chain gave.
+/// Staple models of pluviation, vibration and pull.
+pub type StageModels = [StapleModel; 3];
+
+/// Short name of a configuration, e.g. `rigid-rigid-flexible`.
+pub fn label(models: &StageModels) -> String {
+    models
+        .iter()
+        .map(|m| format!("{m:?}").to_lowercase())
+        .collect::<Vec<_>>()
+        .join("-")
+}
+
+/// What one (configuration, seed) chain gave.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ChainResult {
-    /// Staple model of every stage.
-    pub model: StapleModel,
+    /// Staple model of each stage.
+    pub models: StageModels,
     /// Realisation seed.
     pub seed: u64,
     /// Packing fraction after pluviation.
@@ -49,18 +61,18 @@ impl ChainResult {
 }
 
 /// Runs the spec's pluviation (θ = `theta_deg`, `seed`), `cycles` vibration cycles and its
-/// pull, every stage with `model` staples.
+/// pull, each stage with its staple model from `models`.
 pub fn run_chain(
     spec: &PipelineSpec,
     theta_deg: f64,
     seed: u64,
     cycles: u64,
-    model: StapleModel,
+    models: StageModels,
 ) -> anyhow::Result<ChainResult> {
     let mut pluviation = spec.pluviation.clone();
     pluviation.staple.theta_deg = theta_deg;
     pluviation.seed = seed;
-    pluviation.staple_model = model;
+    pluviation.staple_model = models[0];
     let t = Instant::now();
     let mut world = pluviation.build(Model::new(spec.model, pluviation.staple)?)?;
     let rec = pluviation.settle(&mut world)?;
@@ -69,7 +81,7 @@ pub fn run_chain(
 
     let vibration = crate::stage::Vibration {
         cycles,
-        staple_model: model,
+        staple_model: models[1],
         ..spec.vibration
     };
     let t = Instant::now();
@@ -82,7 +94,7 @@ pub fn run_chain(
     let mean_t = mean_entanglement(&world, true);
 
     let mut pull = spec.pull.clone();
-    pull.staple_model = model;
+    pull.staple_model = models[2];
     pull.snapshots.clear();
     let t = Instant::now();
     let before = world.step;
@@ -92,7 +104,7 @@ pub fn run_chain(
     }
     let wall_pull = t.elapsed().as_secs_f64();
     Ok(ChainResult {
-        model,
+        models,
         seed,
         packing_fraction: rec.packing_fraction,
         mean_t,

@@ -802,18 +802,21 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     out,
                 },
         } => {
-            use tangle::model_study::{difference_ci95, mean_ci95, run_chain};
+            use tangle::model_study::{ChainResult, difference_ci95, label, mean_ci95, run_chain};
             let spec = tangle::pipeline::spec::PipelineSpec::load(&pipeline)
                 .map_err(|e| BadInput(e.to_string()))?;
             std::fs::create_dir_all(&out)?;
+            let (fl, ri) = (StapleModel::Flexible, StapleModel::Rigid);
+            // The paper's model, all rigid, and rigid until the pull (where staples bend).
+            let configs = [[fl, fl, fl], [ri, ri, ri], [ri, ri, fl]];
             let mut csv = String::from(
-                "staple_model,seed,packing_fraction,mean_T,peaks,mean_ln_strength,peak_force_N,wall_pluviation_s,wall_vibration_s,wall_pull_s,steps_pluviation,steps_vibration,steps_pull\n",
+                "models,seed,packing_fraction,mean_T,peaks,mean_ln_strength,peak_force_N,wall_pluviation_s,wall_vibration_s,wall_pull_s,steps_pluviation,steps_vibration,steps_pull\n",
             );
-            let mut results = Vec::new();
-            for model in [StapleModel::Flexible, StapleModel::Rigid] {
+            let mut results: Vec<ChainResult> = Vec::new();
+            for models in configs {
                 for &seed in &seeds {
-                    let r = run_chain(&spec, theta, seed, cycles, model)?;
-                    let name = format!("{model:?}").to_lowercase();
+                    let r = run_chain(&spec, theta, seed, cycles, models)?;
+                    let name = label(&models);
                     println!(
                         "{name} seed {seed}: packing {:.4}, <T> {:.3}, {} peaks, <ln F> {:.3}, wall {:.1}/{:.1}/{:.1} s",
                         r.packing_fraction,
@@ -842,26 +845,32 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 }
             }
             std::fs::write(out.join("rigid_vs_flexible.csv"), &csv)?;
-            let of = |m: StapleModel,
-                      f: &dyn Fn(&tangle::model_study::ChainResult) -> f64|
-             -> Vec<f64> {
-                results.iter().filter(|r| r.model == m).map(f).collect()
+            let of = |m: [StapleModel; 3], f: &dyn Fn(&ChainResult) -> f64| -> Vec<f64> {
+                results.iter().filter(|r| r.models == m).map(f).collect()
             };
-            let (fl, ri) = (StapleModel::Flexible, StapleModel::Rigid);
+            let names: Vec<String> = configs.iter().map(label).collect();
             let mut md = format!(
                 "# Rigid against flexible staples\n\n`tangle bench models --pipeline {} --theta {theta} --seeds {} --cycles {cycles}`: \
-                 every stage with one staple model, {} seeds each; mean ± 95 % confidence half-width over seeds \
-                 (Student's t; the difference by Welch).\n\n\
-                 | observable | flexible | rigid | rigid − flexible |\n|---|---|---|---|\n",
+                 staple models of pluviation-vibration-pull as named, {} seeds each; mean ± 95 % confidence half-width over seeds \
+                 (Student's t; differences from {} by Welch).\n\n\
+                 | observable | {} | {} | {} | {} − {} | {} − {} |\n|---|---|---|---|---|---|\n",
                 pipeline.display(),
                 seeds
                     .iter()
                     .map(|s| s.to_string())
                     .collect::<Vec<_>>()
                     .join(","),
-                seeds.len()
+                seeds.len(),
+                names[0],
+                names[0],
+                names[1],
+                names[2],
+                names[1],
+                names[0],
+                names[2],
+                names[0]
             );
-            type Getter = Box<dyn Fn(&tangle::model_study::ChainResult) -> f64>;
+            type Getter = Box<dyn Fn(&ChainResult) -> f64>;
             let rows: Vec<(&str, Getter)> = vec![
                 (
                     "packing fraction after pluviation",
@@ -876,20 +885,34 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 ("peaks per pull", Box::new(|r| r.strengths.len() as f64)),
             ];
             for (name, get) in &rows {
-                let (a, b) = (of(fl, get.as_ref()), of(ri, get.as_ref()));
-                let ((ma, ha), (mb, hb)) = (mean_ci95(&a), mean_ci95(&b));
-                let (d, hd) = difference_ci95(&b, &a);
-                md.push_str(&format!(
-                    "| {name} | {ma:.4} ± {ha:.4} | {mb:.4} ± {hb:.4} | {d:+.4} ± {hd:.4} |\n"
-                ));
+                let v: Vec<Vec<f64>> = configs.iter().map(|c| of(*c, get.as_ref())).collect();
+                md.push_str(&format!("| {name} |"));
+                for x in &v {
+                    let (m, h) = mean_ci95(x);
+                    md.push_str(&format!(" {m:.4} ± {h:.4} |"));
+                }
+                for x in &v[1..] {
+                    let (d, h) = difference_ci95(x, &v[0]);
+                    md.push_str(&format!(" {d:+.4} ± {h:.4} |"));
+                }
+                md.push('\n');
             }
-            md.push_str("\n| stage | flexible wall s (mean) | rigid wall s (mean) | flexible / rigid |\n|---|---|---|---|\n");
+            md.push_str(&format!(
+                "\n| stage | {} wall s | {} wall s | {} wall s | speed-up {} | speed-up {} |\n|---|---|---|---|---|---|\n",
+                names[0], names[1], names[2], names[1], names[2]
+            ));
             for (k, stage) in ["pluviation", "vibration", "pull"].iter().enumerate() {
-                let (a, b) = (of(fl, &|r| r.wall_s[k]), of(ri, &|r| r.wall_s[k]));
-                let (ma, mb) = (mean_ci95(&a).0, mean_ci95(&b).0);
+                let m: Vec<f64> = configs
+                    .iter()
+                    .map(|c| mean_ci95(&of(*c, &|r| r.wall_s[k])).0)
+                    .collect();
                 md.push_str(&format!(
-                    "| {stage} | {ma:.2} | {mb:.2} | {:.2} |\n",
-                    ma / mb
+                    "| {stage} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} |\n",
+                    m[0],
+                    m[1],
+                    m[2],
+                    m[0] / m[1],
+                    m[0] / m[2]
                 ));
             }
             std::fs::write(out.join("rigid_vs_flexible.md"), &md)?;

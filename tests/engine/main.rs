@@ -9,4 +9,5 @@ mod impact;
 mod lammps;
 mod rest;
 mod rigid;
+mod skipping;
 mod watch;
