@@ -16,7 +16,6 @@ use super::job::Chain;
 use super::runner::job_ids;
 use super::spec::PipelineSpec;
 use crate::Model;
-use crate::timestep::default_dt;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -125,18 +124,32 @@ pub fn estimate(spec: &PipelineSpec) -> Result<(String, String, String, String),
     let staple = spec.pluviation.staple;
     let model = Model::new(spec.model, staple).map_err(|e| e.to_string())?;
     let shape = staple.build().map_err(|e| e.to_string())?;
-    let dt = default_dt(&model, std::slice::from_ref(&shape));
+    // Each stage at its staple model's step (rigid staples: the contact limit alone); the
+    // assumed rate per sphere-step is the flexible one, an overestimate for rigid stages.
+    let limits = crate::timestep::limits(
+        &model,
+        std::slice::from_ref(&shape),
+        crate::timestep::DEFAULT_REFERENCE_SPEED,
+    );
+    let dt_for = |m: crate::rigid::StapleModel| {
+        model.params.time_step_fraction
+            * match m {
+                crate::rigid::StapleModel::Rigid => limits.contact,
+                crate::rigid::StapleModel::Flexible => limits.critical(),
+            }
+    };
     let staples = spec.pluviation.staples.max(spec.pluviation.initial.len());
     let spheres = (staples * shape.sphere_count()) as f64;
-    let pluviation = spec.pluviation.settling.max_time / dt;
-    let vibration = (spec.vibration.cycles as f64 + 1.0) / (spec.vibration.frequency * dt);
+    let pluviation = spec.pluviation.settling.max_time / dt_for(spec.pluviation.staple_model);
+    let vibration = (spec.vibration.cycles as f64 + 1.0)
+        / (spec.vibration.frequency * dt_for(spec.vibration.staple_model));
     let p = &spec.pull;
     let separation = spec.pluviation.container.length - 2.0 * p.inset;
     let speed = p.speed_for(spec.model.gravity, staple.crown_length);
     let pull = (2.0 * p.relax.max_time
         + p.insert_time
         + p.max_extension_ratio * separation / (2.0 * speed))
-        / dt;
+        / dt_for(p.staple_model);
     let mem_mb = 512.0 + 8.0 * spheres / 1024.0;
     Ok((
         limit(spheres * pluviation),
