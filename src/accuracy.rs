@@ -6,7 +6,9 @@
 
 use crate::Stepper;
 use crate::rigid::StapleModel;
-use crate::scene::hooked_pair::{com_gap, pulled_apart};
+use crate::ModelParams;
+use crate::geometry::StapleGeometry;
+use crate::scene::hooked_pair::{com_gap, pulled_apart_with};
 use std::time::Instant;
 
 /// Simulated time of every run, s (100,000 steps at the default step).
@@ -39,7 +41,22 @@ pub fn hooked_pull(fraction: f64) -> anyhow::Result<KnobRun> {
 
 /// Runs the hooked pair with `model` staples at `fraction` × that model's critical step.
 pub fn hooked_pull_as(model: StapleModel, fraction: f64) -> anyhow::Result<KnobRun> {
-    let mut w = pulled_apart(-3e-3, fraction)?;
+    let params = ModelParams {
+        time_step_fraction: fraction,
+        ..Default::default()
+    };
+    hooked_pull_with(model, params, StapleGeometry::default())
+}
+
+/// Runs the hooked pair with `model` staples, model parameters `params` (their
+/// `time_step_fraction` included) and staple geometry `geometry`.
+pub fn hooked_pull_with(
+    model: StapleModel,
+    params: ModelParams,
+    geometry: StapleGeometry,
+) -> anyhow::Result<KnobRun> {
+    let fraction = params.time_step_fraction;
+    let mut w = pulled_apart_with(-3e-3, params, geometry)?;
     w.set_staple_model(model);
     let g0 = com_gap(&w);
     let mut s = Stepper::new(&w);

@@ -171,6 +171,13 @@ enum BenchCommand {
         /// Output folder.
         #[arg(long, default_value = "runs/accuracy")]
         out: PathBuf,
+        /// Knob to vary: the time step (both staple models), the stiffness scaling E·l²/(m·g),
+        /// or the sphere spacing along the wire (flexible staples at 0.25 of critical).
+        #[arg(long, value_enum, default_value_t = Knob::TimeStep)]
+        knob: Knob,
+        /// Knob values for `stiffness` (ratios) or `spacing` (sphere spacings, m).
+        #[arg(long, value_delimiter = ',')]
+        values: Vec<f64>,
     },
     /// Rigid against flexible staples over seeds: packing fraction, ⟨T⟩ after the vibration,
     /// pull strengths (⟨ln F_s⟩), with 95 % confidence intervals, and each stage's wall time.
@@ -242,6 +249,17 @@ enum BenchCommand {
         #[arg(long)]
         skin: Option<f64>,
     },
+}
+
+/// A knob of the accuracy study.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum Knob {
+    /// Fraction of the critical time step.
+    TimeStep,
+    /// Stiffness scaling E·l²/(m·g).
+    Stiffness,
+    /// Sphere spacing along the wire.
+    Spacing,
 }
 
 /// An error caused by the user's input (exit code 2) rather than a failure (exit code 1).
@@ -722,9 +740,22 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Bench {
             which:
                 BenchCommand::Accuracy {
+                    reference,
+                    out,
+                    knob: knob @ (Knob::Stiffness | Knob::Spacing),
+                    values,
+                    ..
+                },
+        } => {
+            knob_study(knob, &values, reference, &out)?;
+        }
+        Command::Bench {
+            which:
+                BenchCommand::Accuracy {
                     fractions,
                     reference,
                     out,
+                    ..
                 },
         } => {
             use tangle::accuracy::{final_error, hooked_pull, hooked_pull_as, relative_error};
@@ -982,5 +1013,83 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             println!("sphere-steps/s: {:.4e}", r.sphere_steps_per_second());
         }
     }
+    Ok(())
+}
+
+/// The hooked-pair study of one model knob: each value at 0.25 of its critical step against
+/// the paper's model at `reference` × critical, wall time and final-gap error, as CSV and plot.
+fn knob_study(knob: Knob, values: &[f64], reference: f64, out: &Path) -> anyhow::Result<()> {
+    use tangle::accuracy::{final_error, hooked_pull, hooked_pull_with, relative_error};
+    use tangle::geometry::StapleGeometry;
+    use tangle::{ModelParams, units::PAPER_STIFFNESS_RATIO};
+    let (name, values): (&str, Vec<f64>) = match knob {
+        Knob::Stiffness => (
+            "stiffness",
+            if values.is_empty() {
+                vec![1e6, 1e7, 3e7, PAPER_STIFFNESS_RATIO]
+            } else {
+                values.to_vec()
+            },
+        ),
+        _ => (
+            "spacing",
+            if values.is_empty() {
+                vec![0.3e-3, 0.375e-3, 0.45e-3]
+            } else {
+                values.to_vec()
+            },
+        ),
+    };
+    std::fs::create_dir_all(out)?;
+    let r = hooked_pull(reference)?;
+    println!(
+        "reference: paper model, fraction {reference}, {} steps, {:.2} s wall",
+        r.steps, r.seconds
+    );
+    let mut csv = format!("{name},dt_s,steps,wall_s,final_gap_error,path_error,outcome\n");
+    let mut points = Vec::new();
+    for &v in &values {
+        let mut params = ModelParams {
+            time_step_fraction: tangle::timestep::DEFAULT_SAFETY,
+            ..Default::default()
+        };
+        let mut geometry = StapleGeometry::default();
+        match knob {
+            Knob::Stiffness => params.stiffness_ratio = v,
+            _ => geometry.spacing = v,
+        }
+        match hooked_pull_with(StapleModel::Flexible, params, geometry) {
+            Ok(k) => {
+                let (e, p) = (final_error(&k, &r), relative_error(&k, &r));
+                println!(
+                    "{name} {v:.3e}: dt {:.3e} s, {} steps, {:.3} s wall, final error {e:.3e}, path error {p:.3e}",
+                    k.dt, k.steps, k.seconds
+                );
+                csv.push_str(&format!(
+                    "{v:e},{:e},{},{:.4},{e:e},{p:e},stable\n",
+                    k.dt, k.steps, k.seconds
+                ));
+                points.push((k.seconds, e.max(1e-16).log10()));
+            }
+            Err(e) => {
+                println!("{name} {v:.3e}: failed: {e}");
+                csv.push_str(&format!("{v:e},,,,,,failed\n"));
+            }
+        }
+    }
+    std::fs::write(out.join(format!("accuracy_{name}.csv")), csv)?;
+    let plot = tangle::analysis::figures::Plot {
+        title: format!("Hooked-pair pull-out: {name} against error"),
+        x_label: "wall time (s)".into(),
+        y_label: "log10 relative gap error".into(),
+        curves: vec![tangle::analysis::figures::Curve {
+            label: format!("{name} (reference: paper model at {reference} of critical)"),
+            points,
+            markers: true,
+            error: None,
+        }],
+    };
+    tangle::analysis::figures::save(&plot, &out.join(format!("accuracy_{name}")))?;
+    println!("wrote {}/accuracy_{name}.csv, .png and .svg", out.display());
     Ok(())
 }

@@ -12,9 +12,11 @@ pub const PULL_LOAD: f64 = 5.0 * 2.98e-5 * 9.81;
 
 /// Distance from a staple's crown to its centre of mass, along −y in the body frame, m.
 pub fn crown_offset() -> f64 {
-    let s = StapleGeometry::default()
-        .build()
-        .expect("the default staple builds");
+    crown_offset_of(&StapleGeometry::default())
+}
+
+fn crown_offset_of(geometry: &StapleGeometry) -> f64 {
+    let s = geometry.build().expect("the staple builds");
     s.sphere_positions[s.corner1].y
 }
 
@@ -23,7 +25,11 @@ pub fn crown_offset() -> f64 {
 /// a_x = −3 mm A's right leg passes through B's U (x = 3.1 mm) and A's U encloses B's crown:
 /// hooked; for a_x = −9.5 mm they are apart.
 pub fn upright_over_flat(a_x: f64) -> Vec<ExplicitStaple> {
-    let yc = crown_offset();
+    upright_over_flat_of(a_x, &StapleGeometry::default())
+}
+
+fn upright_over_flat_of(a_x: f64, geometry: &StapleGeometry) -> Vec<ExplicitStaple> {
+    let yc = crown_offset_of(geometry);
     let h = std::f64::consts::FRAC_1_SQRT_2;
     let z0 = 15e-3;
     vec![
@@ -43,27 +49,47 @@ pub fn upright_over_flat(a_x: f64) -> Vec<ExplicitStaple> {
 /// The pair of [`upright_over_flat`]`(a_x)` in free space (gravity off, no walls), A loaded
 /// towards −x and B towards +x with [`PULL_LOAD`] each, at `time_step_fraction` × critical.
 pub fn pulled_apart(a_x: f64, time_step_fraction: f64) -> anyhow::Result<World> {
+    let params = ModelParams {
+        time_step_fraction,
+        ..Default::default()
+    };
+    pulled_apart_with(a_x, params, StapleGeometry::default())
+}
+
+/// [`pulled_apart`] with any model parameters (gravity is switched off) and staple geometry
+/// (the accuracy study's stiffness and sphere-spacing knobs).
+pub fn pulled_apart_with(
+    a_x: f64,
+    params: ModelParams,
+    geometry: StapleGeometry,
+) -> anyhow::Result<World> {
     let stage = Pluviation {
-        initial: upright_over_flat(a_x),
+        initial: upright_over_flat_of(a_x, &geometry),
+        staple: geometry,
         ..Default::default()
     };
     let params = ModelParams {
         gravity: 0.0,
-        time_step_fraction,
-        ..Default::default()
+        ..params
     };
-    let mut w = stage.build(Model::new(params, StapleGeometry::default())?)?;
+    let mut w = stage.build(Model::new(params, geometry)?)?;
     w.boundaries.iter_mut().for_each(|b| b.active = false);
-    let per_sphere = PULL_LOAD / 54.0;
-    for i in 0..54 {
-        w.particles.external_force[i] = Vector3::new(-per_sphere, 0.0, 0.0);
-        w.particles.external_force[54 + i] = Vector3::new(per_sphere, 0.0, 0.0);
+    for (k, sign) in [(0, -1.0), (1, 1.0)] {
+        let spheres = w.staples.spheres(k);
+        let per_sphere = PULL_LOAD / spheres.len() as f64;
+        for i in spheres {
+            w.particles.external_force[i] = Vector3::new(sign * per_sphere, 0.0, 0.0);
+        }
     }
     Ok(w)
 }
 
 /// Gap between the two staples' centres of mass along x, m.
 pub fn com_gap(w: &World) -> f64 {
-    let p = &w.particles.position;
-    (p[54..].iter().map(|x| x.x).sum::<f64>() - p[..54].iter().map(|x| x.x).sum::<f64>()) / 54.0
+    let mean_x = |k: usize| {
+        let r = w.staples.spheres(k);
+        let n = r.len() as f64;
+        w.particles.position[r].iter().map(|x| x.x).sum::<f64>() / n
+    };
+    mean_x(1) - mean_x(0)
 }
