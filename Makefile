@@ -67,10 +67,13 @@ bench: build
 	@printf 'entanglement count: '; $(TANGLE) bench entanglement --staples 1000
 
 ## make stability: the time step from 0.1x to 2x the critical step, 1e6 steps of a 5-staple bed
-## settling and vibrating each, with the engine's watch on (about 10 minutes).
+## settling and vibrating each, with the engine's watch on, flexible and rigid staples (about
+## 15 minutes).
 stability: build
 	$(TANGLE) bench stability --scene pluviation
 	$(TANGLE) bench stability --scene vibration
+	$(TANGLE) bench stability --scene pluviation --model rigid
+	$(TANGLE) bench stability --scene vibration --model rigid
 
 ## make sweep: the default job, pipelines/quick.toml, into runs/quick/ (resumes if interrupted).
 sweep: build pyenv

@@ -4,10 +4,10 @@
 //! simulated time; the errors are the final gap's and the largest gap difference along the way
 //! from a fine reference run, relative to the reference's gap growth.
 
-use crate::Stepper;
-use crate::rigid::StapleModel;
 use crate::ModelParams;
+use crate::Stepper;
 use crate::geometry::StapleGeometry;
+use crate::rigid::StapleModel;
 use crate::scene::hooked_pair::{com_gap, pulled_apart_with};
 use std::time::Instant;
 

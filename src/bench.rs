@@ -255,11 +255,13 @@ pub struct StabilityRun {
 }
 
 /// Runs a small bed (`staples` staples dropped into a 20 × 14 mm box, vibrating at the
-/// defaults for the vibration scene) for `steps` steps at `fraction` × the critical step, with
-/// the engine's watch on; kinetic energy is sampled every `every` steps.
+/// defaults for the vibration scene) with `staple_model` staples for `steps` steps at
+/// `fraction` × that model's critical step, with the engine's watch on; kinetic energy is
+/// sampled every `every` steps.
 pub fn stability_run(
     scene: BenchScene,
     staples: usize,
+    staple_model: crate::rigid::StapleModel,
     fraction: f64,
     steps: u64,
     every: u64,
@@ -281,6 +283,7 @@ pub fn stability_run(
     };
     let model = Model::new(params, stage.staple)?;
     let mut world = stage.build(model)?;
+    world.set_staple_model(staple_model);
     if scene == BenchScene::Vibration {
         let v = Vibration::default();
         for b in world.boundaries.iter_mut() {

@@ -217,6 +217,9 @@ enum BenchCommand {
             default_value = "0.1,0.25,0.5,0.75,1.0,1.25,1.5,2.0"
         )]
         fractions: Vec<f64>,
+        /// Staple model (rigid: fractions of the contact-only critical step).
+        #[arg(long, value_enum, default_value_t = StapleModel::Flexible)]
+        model: StapleModel,
     },
     /// Times the step loop on a benchmark scene; the last line is `sphere-steps/s: <number>`.
     Speed {
@@ -710,17 +713,18 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     staples,
                     steps,
                     fractions,
+                    model,
                 },
         } => {
             println!(
-                "{scene:?}, {staples} staples, {steps} steps per fraction (stable = the watch never fired)"
+                "{scene:?}, {staples} {model:?} staples, {steps} steps per fraction (stable = the watch never fired)"
             );
             println!(
                 "{:>8} {:>11} {:>9} {:>11} {:>11} {:>11} {:>8}  outcome",
                 "fraction", "dt (s)", "steps", "max KE (J)", "KE bound", "max strain", "wall s"
             );
             for f in fractions {
-                let r = tangle::bench::stability_run(scene, staples, f, steps, 1000)?;
+                let r = tangle::bench::stability_run(scene, staples, model, f, steps, 1000)?;
                 let outcome = match &r.failure {
                     None => "stable".to_string(),
                     Some(e) => format!("FAILED at step {}: {}", e.step, e.cause_text),
