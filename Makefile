@@ -64,6 +64,10 @@ bench: build
 	    printf '%-11s %7s %7s %12.4e %12.4e %7.2f\n' $$scene $$n $$steps $$t $$l $$(awk "BEGIN { print $$t / $$l }"); \
 	  done; \
 	done
+	@echo "== wall seconds per simulated second, 1000 staples vibrating: flexible vs rigid staples =="
+	@f=$$($(TANGLE) bench speed --scene vibration --staples 1000 --steps 300 | grep 'per simulated second' | awk '{print $$6}'); \
+	  r=$$($(TANGLE) bench speed --scene vibration --staples 1000 --steps 300 --model rigid | grep 'per simulated second' | awk '{print $$6}'); \
+	  printf 'flexible %12.4e  rigid %12.4e  flexible/rigid %7.2f\n' $$f $$r $$(awk "BEGIN { print $$f / $$r }")
 	@printf 'entanglement count: '; $(TANGLE) bench entanglement --staples 1000
 
 ## make stability: the time step from 0.1x to 2x the critical step, 1e6 steps of a 5-staple bed
