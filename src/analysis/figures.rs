@@ -81,6 +81,8 @@ fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, plot: &Plot) -> Result
             [p.1 - err, p.1 + err]
         })
     }));
+    // Headroom for the legend in the upper left, a row per curve, so it hides no point.
+    let y1 = y1 + 0.08 * (plot.curves.len() as f64 + 1.0) * (y1 - y0);
     let (top, body) = root.split_vertically(30);
     top.draw(&Text::new(
         plot.y_label.clone(),
