@@ -31,6 +31,8 @@ pub struct NeighborList {
     /// Pair indices, grouped by second sphere, ascending within each group.
     pub incoming_pair: Vec<u32>,
     grid: Grid,
+    /// Per staple, its summed displacement since the last build (scratch of the rebuild test).
+    staple_shift: Vec<Vector3<f64>>,
     /// Number of rebuilds so far.
     pub rebuilds: u64,
     built: bool,
@@ -60,7 +62,12 @@ impl Grid {
 
 impl NeighborList {
     /// True when the list must be rebuilt before forces are computed.
-    pub fn needs_rebuild(&self, positions: &[Vector3<f64>], staples: &Staples, skin: f64) -> bool {
+    pub fn needs_rebuild(
+        &mut self,
+        positions: &[Vector3<f64>],
+        staples: &Staples,
+        skin: f64,
+    ) -> bool {
         if !self.built || self.reference.len() != positions.len() {
             return true;
         }
@@ -69,7 +76,8 @@ impl NeighborList {
         // displacement (a vibrating bed moves as a block), rebuild once the two staples that
         // moved most relative to it add up to the skin.
         let reference = &self.reference;
-        let sums: Vec<Vector3<f64>> = (0..staples.len())
+        // Per-staple sums, then a sequential total: the same bits for any thread count.
+        (0..staples.len())
             .into_par_iter()
             .with_min_len(16)
             .map(|k| {
@@ -78,8 +86,8 @@ impl NeighborList {
                     .map(|i| positions[i] - reference[i])
                     .sum()
             })
-            .collect();
-        let shift = sums.iter().sum::<Vector3<f64>>() / positions.len().max(1) as f64;
+            .collect_into_vec(&mut self.staple_shift);
+        let shift = self.staple_shift.iter().sum::<Vector3<f64>>() / positions.len().max(1) as f64;
         let largest = |k: usize| {
             staples
                 .spheres(k)

@@ -81,7 +81,10 @@ fn free_asymmetric_staple_conserves_energy_and_angular_momentum() {
     // spheres (their spin included) is the one the spheres carry.
     let body = w.rigid.as_ref().unwrap().kinetic_energy();
     let spheres = tangle::energy::kinetic_energy(&w);
-    assert!((body / spheres - 1.0).abs() < 1e-12, "{body:e} vs {spheres:e}");
+    assert!(
+        (body / spheres - 1.0).abs() < 1e-12,
+        "{body:e} vs {spheres:e}"
+    );
     // Sphere-summed momenta: the rigid reduction and placement lose nothing.
     let l = w.angular_momentum();
     let p = w.linear_momentum();
