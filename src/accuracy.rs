@@ -34,13 +34,9 @@ pub struct KnobRun {
     pub gap: Vec<f64>,
 }
 
-/// Runs the hooked pair of flexible staples at `fraction` × the critical step to [`DURATION_S`].
-pub fn hooked_pull(fraction: f64) -> anyhow::Result<KnobRun> {
-    hooked_pull_as(StapleModel::Flexible, fraction)
-}
-
-/// Runs the hooked pair with `model` staples at `fraction` × that model's critical step.
-pub fn hooked_pull_as(model: StapleModel, fraction: f64) -> anyhow::Result<KnobRun> {
+/// Runs the hooked pair with `model` staples at `fraction` × that model's critical step to
+/// [`DURATION_S`].
+pub fn hooked_pull(model: StapleModel, fraction: f64) -> anyhow::Result<KnobRun> {
     let params = ModelParams {
         time_step_fraction: fraction,
         ..Default::default()
@@ -90,6 +86,29 @@ pub fn final_error(run: &KnobRun, reference: &KnobRun) -> f64 {
         reference.gap.last().copied().unwrap_or(0.0),
     );
     (a - b).abs() / b.abs().max(f64::MIN_POSITIVE)
+}
+
+/// One result of the study against `reference`: the CSV fields
+/// `dt_s,steps,wall_s,final_gap_error,path_error,outcome`, the plot point (wall s, log10 final
+/// error; none for a failed run) and a line for the terminal.
+pub fn row(
+    run: &anyhow::Result<KnobRun>,
+    reference: &KnobRun,
+) -> (String, Option<(f64, f64)>, String) {
+    match run {
+        Ok(k) => {
+            let (e, p) = (final_error(k, reference), relative_error(k, reference));
+            (
+                format!("{:e},{},{:.4},{e:e},{p:e},stable", k.dt, k.steps, k.seconds),
+                Some((k.seconds, e.max(1e-16).log10())),
+                format!(
+                    "dt {:.3e} s, {} steps, {:.3} s wall, final error {e:.3e}, path error {p:.3e}",
+                    k.dt, k.steps, k.seconds
+                ),
+            )
+        }
+        Err(e) => (",,,,,failed".into(), None, format!("failed: {e}")),
+    }
 }
 
 /// Largest |gap − reference gap| relative to the reference's largest |gap|.

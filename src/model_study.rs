@@ -118,43 +118,41 @@ pub fn run_chain(
     })
 }
 
+/// Mean, variance of the mean (s²/n) and count of the finite `values`.
+fn moments(values: &[f64]) -> (f64, f64, f64) {
+    let v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
+    let n = v.len() as f64;
+    let mean = v.iter().sum::<f64>() / n;
+    let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
+    (mean, var / n, n)
+}
+
+/// Student's t quantile 0.975 for `dof` degrees of freedom.
+fn t975(dof: f64) -> f64 {
+    StudentsT::new(0.0, 1.0, dof.max(1.0))
+        .expect("degrees of freedom > 0")
+        .inverse_cdf(0.975)
+}
+
 /// Mean and half-width of its 95 % confidence interval (Student's t over the values).
 pub fn mean_ci95(values: &[f64]) -> (f64, f64) {
-    let v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
-    let n = v.len();
-    if n == 0 {
-        return (f64::NAN, f64::NAN);
+    let (mean, se2, n) = moments(values);
+    match n {
+        0.0 => (f64::NAN, f64::NAN),
+        1.0 => (mean, f64::INFINITY),
+        _ => (mean, t975(n - 1.0) * se2.sqrt()),
     }
-    let mean = v.iter().sum::<f64>() / n as f64;
-    if n < 2 {
-        return (mean, f64::INFINITY);
-    }
-    let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
-    let t = StudentsT::new(0.0, 1.0, (n - 1) as f64)
-        .expect("degrees of freedom > 0")
-        .inverse_cdf(0.975);
-    (mean, t * (var / n as f64).sqrt())
 }
 
 /// Difference of means a − b and the half-width of its 95 % interval (Welch).
 pub fn difference_ci95(a: &[f64], b: &[f64]) -> (f64, f64) {
-    let stats = |v: &[f64]| {
-        let v: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
-        let n = v.len() as f64;
-        let m = v.iter().sum::<f64>() / n;
-        let var = v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0);
-        (m, var / n, n)
-    };
-    let ((ma, sa, na), (mb, sb, nb)) = (stats(a), stats(b));
+    let ((ma, sa, na), (mb, sb, nb)) = (moments(a), moments(b));
     if na < 2.0 || nb < 2.0 {
         return (ma - mb, f64::INFINITY);
     }
     let se2 = sa + sb;
     let dof = se2 * se2 / (sa * sa / (na - 1.0) + sb * sb / (nb - 1.0));
-    let t = StudentsT::new(0.0, 1.0, dof.max(1.0))
-        .expect("degrees of freedom > 0")
-        .inverse_cdf(0.975);
-    (ma - mb, t * se2.sqrt())
+    (ma - mb, t975(dof) * se2.sqrt())
 }
 
 #[cfg(test)]

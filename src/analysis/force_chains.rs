@@ -31,31 +31,24 @@ pub fn backbone_forces(world: &World) -> Vec<f64> {
 /// A + α × d + ω × (ω × d). A staple is a chain, so this is the exact force a rigid body
 /// transmits there; the largest over the cuts is the staple's measure, as for bonds.
 fn rigid_backbone_forces(world: &World, bodies: &crate::rigid::RigidBodies) -> Vec<f64> {
+    use crate::rigid::rotation::inverse_inertia_times;
     let p = &world.particles;
+    let mut loads = Vec::new();
+    bodies.loads(&world.staples, p, &world.force, &world.torque, &mut loads);
     (0..world.staples.len())
         .map(|k| {
-            let r = world.staples.spheres(k);
-            let c = bodies.position[k];
-            let (q, l, inertia) = (
+            let (c, q, l, inertia) = (
+                bodies.position[k],
                 &bodies.orientation[k],
                 &bodies.angular_momentum[k],
                 &bodies.principal_inertia[k],
             );
-            let (force, torque) = r.clone().fold(
-                (nalgebra::Vector3::zeros(), nalgebra::Vector3::zeros()),
-                |(f, t), i| {
-                    let d = p.position[i] - c;
-                    (
-                        f + world.force[i],
-                        t + d.cross(&world.force[i]) + world.torque[i],
-                    )
-                },
-            );
-            let omega = crate::rigid::rotation::angular_velocity(q, l, inertia);
+            let (force, torque) = loads[k];
+            let omega = inverse_inertia_times(q, inertia, l);
             // Euler's equation in the world frame: I·α = τ − ω × L.
-            let alpha =
-                crate::rigid::rotation::angular_velocity(q, &(torque - omega.cross(l)), inertia);
+            let alpha = inverse_inertia_times(q, inertia, &(torque - omega.cross(l)));
             let a_centre = force / bodies.mass[k];
+            let r = world.staples.spheres(k);
             let mut cut = nalgebra::Vector3::zeros();
             let mut largest = 0.0f64;
             for i in r.clone().take(r.len().saturating_sub(1)) {

@@ -762,9 +762,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     ..
                 },
         } => {
-            use tangle::accuracy::{final_error, hooked_pull, hooked_pull_as, relative_error};
+            use tangle::accuracy::{hooked_pull, row};
             std::fs::create_dir_all(&out)?;
-            let r = hooked_pull(reference)?;
+            let r = hooked_pull(StapleModel::Flexible, reference)?;
             println!(
                 "reference: flexible, fraction {reference}, dt {:.3e} s, {} steps, {:.2} s wall, gap growth {:.3e} m",
                 r.dt,
@@ -775,35 +775,17 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let mut csv = String::from(
                 "staple_model,time_step_fraction,dt_s,steps,wall_s,final_gap_error,path_error,outcome\n",
             );
-            println!(
-                "{:>9} {:>8} {:>11} {:>8} {:>8} {:>12} {:>12}",
-                "model", "fraction", "dt (s)", "steps", "wall s", "final error", "path error"
-            );
             let mut curves = Vec::new();
             // Rigid staples' critical step is the contacts' alone, so their fractions are of a
             // step ~4.7x the flexible one.
             for model in [StapleModel::Flexible, StapleModel::Rigid] {
+                let name = format!("{model:?}").to_lowercase();
                 let mut points = Vec::new();
                 for &f in &fractions {
-                    let name = format!("{model:?}").to_lowercase();
-                    match hooked_pull_as(model, f) {
-                        Ok(k) => {
-                            let (e, p) = (final_error(&k, &r), relative_error(&k, &r));
-                            println!(
-                                "{name:>9} {f:>8.3} {:>11.3e} {:>8} {:>8.3} {e:>12.3e} {p:>12.3e}",
-                                k.dt, k.steps, k.seconds
-                            );
-                            csv.push_str(&format!(
-                                "{name},{f},{:e},{},{:.4},{e:e},{p:e},stable\n",
-                                k.dt, k.steps, k.seconds
-                            ));
-                            points.push((k.seconds, e.max(1e-16).log10()));
-                        }
-                        Err(e) => {
-                            println!("{name:>9} {f:>8.3}  unstable: {e}");
-                            csv.push_str(&format!("{name},{f},,,,,,unstable\n"));
-                        }
-                    }
+                    let (fields, point, text) = row(&hooked_pull(model, f), &r);
+                    println!("{name} {f:.3}: {text}");
+                    csv.push_str(&format!("{name},{f},{fields}\n"));
+                    points.extend(point);
                 }
                 curves.push(tangle::analysis::figures::Curve {
                     label: format!(
@@ -1023,7 +1005,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
 /// The hooked-pair study of one model knob: each value at 0.25 of its critical step against
 /// the paper's model at `reference` × critical, wall time and final-gap error, as CSV and plot.
 fn knob_study(knob: Knob, values: &[f64], reference: f64, out: &Path) -> anyhow::Result<()> {
-    use tangle::accuracy::{final_error, hooked_pull, hooked_pull_with, relative_error};
+    use tangle::accuracy::{hooked_pull, hooked_pull_with, row};
     use tangle::geometry::StapleGeometry;
     use tangle::{ModelParams, units::PAPER_STIFFNESS_RATIO};
     let (name, values): (&str, Vec<f64>) = match knob {
@@ -1045,7 +1027,7 @@ fn knob_study(knob: Knob, values: &[f64], reference: f64, out: &Path) -> anyhow:
         ),
     };
     std::fs::create_dir_all(out)?;
-    let r = hooked_pull(reference)?;
+    let r = hooked_pull(StapleModel::Flexible, reference)?;
     println!(
         "reference: paper model, fraction {reference}, {} steps, {:.2} s wall",
         r.steps, r.seconds
@@ -1062,24 +1044,13 @@ fn knob_study(knob: Knob, values: &[f64], reference: f64, out: &Path) -> anyhow:
             Knob::Stiffness => params.stiffness_ratio = v,
             _ => geometry.spacing = v,
         }
-        match hooked_pull_with(StapleModel::Flexible, params, geometry) {
-            Ok(k) => {
-                let (e, p) = (final_error(&k, &r), relative_error(&k, &r));
-                println!(
-                    "{name} {v:.3e}: dt {:.3e} s, {} steps, {:.3} s wall, final error {e:.3e}, path error {p:.3e}",
-                    k.dt, k.steps, k.seconds
-                );
-                csv.push_str(&format!(
-                    "{v:e},{:e},{},{:.4},{e:e},{p:e},stable\n",
-                    k.dt, k.steps, k.seconds
-                ));
-                points.push((k.seconds, e.max(1e-16).log10()));
-            }
-            Err(e) => {
-                println!("{name} {v:.3e}: failed: {e}");
-                csv.push_str(&format!("{v:e},,,,,,failed\n"));
-            }
-        }
+        let (fields, point, text) = row(
+            &hooked_pull_with(StapleModel::Flexible, params, geometry),
+            &r,
+        );
+        println!("{name} {v:.3e}: {text}");
+        csv.push_str(&format!("{v:e},{fields}\n"));
+        points.extend(point);
     }
     std::fs::write(out.join(format!("accuracy_{name}.csv")), csv)?;
     let plot = tangle::analysis::figures::Plot {

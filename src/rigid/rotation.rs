@@ -41,7 +41,17 @@ pub fn angular_velocity(
     angular_momentum: &Vector3<f64>,
     inertia: &Vector3<f64>,
 ) -> Vector3<f64> {
-    let body = orientation.inverse_transform_vector(angular_momentum);
+    inverse_inertia_times(orientation, inertia, angular_momentum)
+}
+
+/// R·I⁻¹·Rᵀ·v: the world-frame inverse inertia tensor of a body applied to `v` (to an angular
+/// momentum it gives ω, to a torque the angular acceleration it causes).
+pub fn inverse_inertia_times(
+    orientation: &UnitQuaternion<f64>,
+    inertia: &Vector3<f64>,
+    v: &Vector3<f64>,
+) -> Vector3<f64> {
+    let body = orientation.inverse_transform_vector(v);
     orientation.transform_vector(&body.component_div(inertia))
 }
 
@@ -134,16 +144,15 @@ mod tests {
     }
 
     #[test]
-    fn world_angular_momentum_is_untouched_and_energy_does_not_drift() {
+    fn energy_error_does_not_drift_over_a_thousand_rotations() {
         let inertia = Vector3::new(0.2, 1.1, 1.3);
         let q0 = UnitQuaternion::from_euler_angles(1.0, 0.4, -0.3);
         let l = Vector3::new(0.7, -0.4, 1.9);
-        let (q, worst) = run(q0, &l, &inertia, 2_000.0, 200_000);
-        // Free flight over ~1e3 rotations: the energy error stays at its O(h²) bound.
-        assert!(worst < 2e-3, "{worst:e}");
-        // ω recovered from the final orientation is consistent with L: I·ω_body = π.
-        let w = angular_velocity(&q, &l, &inertia);
-        let back = q.transform_vector(&q.inverse_transform_vector(&w).component_mul(&inertia));
-        assert!((back - l).norm() < 1e-12 * l.norm());
+        let (q, first) = run(q0, &l, &inertia, 1_000.0, 100_000);
+        let (_, second) = run(q, &l, &inertia, 1_000.0, 100_000);
+        // A symplectic step keeps the energy error at its O(h²) bound; a drifting one (explicit
+        // Euler or RK on Euler's equations) would grow it with time.
+        assert!(first < 2e-3 && second < 2e-3, "{first:e} {second:e}");
+        assert!(second < 1.5 * first, "grew from {first:e} to {second:e}");
     }
 }

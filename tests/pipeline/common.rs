@@ -25,6 +25,31 @@ pub fn input(rel: &str) -> PathBuf {
         .join(rel)
 }
 
+/// The Python of `make test` (h5py in .venv); fails the test with instructions without it.
+pub fn python() -> String {
+    std::env::var("TANGLE_PYTHON").unwrap_or_else(|_| {
+        panic!("TANGLE_PYTHON is not set: run the tests through `make test`, which installs h5py in .venv")
+    })
+}
+
+/// Runs `data-schema/validate.py` on `dir` (every state file under it) and returns its report;
+/// fails the test if any file does not match.
+pub fn validate_schema(dir: &Path) -> String {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let v = Command::new(python())
+        .arg(root.join("data-schema/validate.py"))
+        .arg(dir)
+        .output()
+        .unwrap();
+    let report = format!(
+        "{}{}",
+        String::from_utf8_lossy(&v.stdout),
+        String::from_utf8_lossy(&v.stderr)
+    );
+    assert!(v.status.success(), "schema validation failed:\n{report}");
+    report
+}
+
 /// Runs `tangle run PIPELINE --out OUT`.
 pub fn run(pipeline: &Path, out: &Path) -> Output {
     tangle()

@@ -53,19 +53,6 @@ fn a_rigid_vibration_between_flexible_stages_stores_and_resumes_exactly() {
     assert!(assert_same_files(&a, &b, "theta090.0_seed1/") >= 4);
 
     // The rigid group is part of the documented schema, checked in h5py.
-    let python = std::env::var("TANGLE_PYTHON").unwrap_or_else(|_| {
-        panic!("TANGLE_PYTHON is not set: run the tests through `make test`, which installs h5py in .venv")
-    });
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let v = std::process::Command::new(&python)
-        .arg(root.join("data-schema/validate.py"))
-        .arg(&a)
-        .output()
-        .unwrap();
-    let report = String::from_utf8_lossy(&v.stdout);
-    assert!(
-        v.status.success(),
-        "{report}{}",
-        String::from_utf8_lossy(&v.stderr)
-    );
+    let report = validate_schema(&a);
+    assert!(report.contains(" 0 failed"), "{report}");
 }

@@ -7,21 +7,13 @@ use std::path::Path;
 
 #[test]
 fn every_file_matches_the_schema_in_h5py() {
-    let python = std::env::var("TANGLE_PYTHON").unwrap_or_else(|_| {
-        panic!("TANGLE_PYTHON is not set: run the tests through `make test`, which installs h5py in .venv")
-    });
+    let python = python();
     let out = temp_dir("schema");
     let o = run(&input("good/tiny.toml"), &out);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let v = std::process::Command::new(&python)
-        .arg(root.join("data-schema/validate.py"))
-        .arg(&out)
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&v.stdout);
-    println!("{stdout}{}", String::from_utf8_lossy(&v.stderr));
-    assert!(v.status.success(), "schema validation failed");
+    let stdout = validate_schema(&out);
+    println!("{stdout}");
     assert!(stdout.contains("passed, 0 failed"));
     let e = std::process::Command::new(&python)
         .arg(root.join("data-schema/examples/load_state.py"))
