@@ -6,11 +6,17 @@
 //! itself, which the bond stiffness (E·l²/(m·g) = 1e8) rules out under the loads of the protocol.
 //! The list is rebuilt only when the two staples that moved most since the last build, relative
 //! to the mean displacement, have together moved more than the skin, which guarantees no
-//! touching pair is missing in between (and a bed moving as a block does not rebuild).
+//! touching pair is missing in between (and a bed moving as a block does not rebuild). Rigid
+//! staples bound that displacement per body from four backbone vertices instead of 54 spheres.
 
-use crate::parallel::{MIN_LEN, for_each_segment_mut};
+use crate::parallel::for_each_segment_mut;
+use crate::rigid::RigidBodies;
 use crate::world::{ContactStore, Particles, Staples};
-use nalgebra::Vector3;
+use nalgebra::{UnitQuaternion, Vector3};
+
+/// Spheres per task of the pair search: large enough that a task's buffer amortises, small
+/// enough that 54,000 spheres make dozens of tasks.
+const REBUILD_CHUNK: usize = 1024;
 use rayon::prelude::*;
 
 /// Scratch memory of the neighbour search; holds no physical state.
@@ -33,9 +39,29 @@ pub struct NeighborList {
     grid: Grid,
     /// Per staple, its summed displacement since the last build (scratch of the rebuild test).
     staple_shift: Vec<Vector3<f64>>,
+    /// Per chunk of [`REBUILD_CHUNK`] spheres, its listed partners (scratch of the rebuild).
+    chunk_partners: Vec<Vec<u32>>,
+    /// Rigid staples: each body at the last build (empty otherwise).
+    body_reference: Vec<BodyReference>,
     /// Number of rebuilds so far.
     pub rebuilds: u64,
     built: bool,
+}
+
+/// A rigid body as the list was built: what its rebuild test measures from.
+#[derive(Debug, Clone, Copy)]
+struct BodyReference {
+    centre: Vector3<f64>,
+    orientation: UnitQuaternion<f64>,
+    /// Its backbone vertices in the world, m.
+    vertices: [Vector3<f64>; 4],
+}
+
+/// The two largest of two (largest, second) pairs.
+fn top_two(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
+    let mut v = [a.0, a.1, b.0, b.1];
+    v.sort_by(|x, y| y.total_cmp(x));
+    (v[0], v[1])
 }
 
 #[derive(Debug, Default, Clone, Copy)]
@@ -62,14 +88,24 @@ impl Grid {
 
 impl NeighborList {
     /// True when the list must be rebuilt before forces are computed.
+    ///
+    /// With `bodies` (rigid staples) the test runs per body instead of per sphere, see
+    /// [`NeighborList::bodies_moved_past`].
     pub fn needs_rebuild(
         &mut self,
         positions: &[Vector3<f64>],
         staples: &Staples,
         skin: f64,
+        bodies: Option<&RigidBodies>,
     ) -> bool {
         if !self.built || self.reference.len() != positions.len() {
             return true;
+        }
+        if let Some(b) = bodies
+            && self.body_reference.len() == b.len()
+            && b.bounds.len() == b.len()
+        {
+            return self.bodies_moved_past(b, skin);
         }
         // A pair's distance changes by |Δx_i − Δx_j| ≤ |Δx_i − u| + |Δx_j − u| for any common
         // shift u, and only spheres of different staples pair up. So with u the bed's mean
@@ -98,24 +134,78 @@ impl NeighborList {
             .into_par_iter()
             .with_min_len(16)
             .map(|k| (largest(k), 0.0))
-            .reduce(
-                || (0.0, 0.0),
-                |a, b| {
-                    let mut v = [a.0, a.1, b.0, b.1];
-                    v.sort_by(|x, y| y.total_cmp(x));
-                    (v[0], v[1])
-                },
-            );
+            .reduce(|| (0.0, 0.0), top_two);
         first.sqrt() + second.sqrt() > skin
     }
 
-    /// Rebuilds the pair list in `store`, carrying each surviving pair's history.
-    pub fn rebuild(&mut self, p: &Particles, skin: f64, store: &mut ContactStore) {
+    /// The rebuild test of rigid staples, one body at a time rather than one sphere. Relative
+    /// to the mean centre displacement u, a sphere at body offset o moves by
+    /// |ΔX − u + (R − R₀)·o|: convex in o, so along each straight piece of the backbone its
+    /// largest value is at a vertex. A sphere off the backbone by at most δ adds at most
+    /// ‖R − R₀‖·δ = 2·sin(φ/2)·δ, with φ the angle turned since the build (2·sin(φ/2) is twice
+    /// the length of the vector part of q₀⁻¹q). The bound is never below the true
+    /// displacement, so the list still holds every touching pair.
+    fn bodies_moved_past(&mut self, b: &RigidBodies, skin: f64) -> bool {
+        let reference = &self.body_reference;
+        let shift = b
+            .position
+            .iter()
+            .zip(reference)
+            .map(|(x, r)| x - r.centre)
+            .sum::<Vector3<f64>>()
+            / b.len().max(1) as f64;
+        let bound = |k: usize| {
+            let (r, bounds) = (&reference[k], &b.bounds[k]);
+            if bounds.reach <= 0.0 {
+                return 0.0;
+            }
+            let (x, q) = (&b.position[k], &b.orientation[k]);
+            let vertices = (0..4)
+                .map(|c| {
+                    let o = &b.offset[bounds.vertices[c] as usize];
+                    (x + q.transform_vector(o) - r.vertices[c] - shift).norm()
+                })
+                .fold(0.0, f64::max);
+            let turn = (r.orientation.inverse() * q).into_inner().imag().norm();
+            vertices + 2.0 * turn * bounds.off_backbone
+        };
+        // The two largest bounds are exact whatever the split, so any thread count agrees.
+        let (first, second) = (0..b.len())
+            .into_par_iter()
+            .with_min_len(64)
+            .map(|k| (bound(k), 0.0))
+            .reduce(|| (0.0, 0.0), top_two);
+        // 1 pm covers the round-off of placing spheres from their bodies.
+        first + second + 1e-12 > skin
+    }
+
+    /// Rebuilds the pair list in `store`, carrying each surviving pair's history; `bodies`
+    /// (rigid staples) become the reference of the next per-body rebuild test.
+    pub fn rebuild(
+        &mut self,
+        p: &Particles,
+        skin: f64,
+        store: &mut ContactStore,
+        bodies: Option<&RigidBodies>,
+    ) {
         let n = p.len();
         self.rebuilds += 1;
         self.built = true;
         self.reference.clear();
         self.reference.extend_from_slice(&p.position);
+        self.body_reference.clear();
+        if let Some(b) = bodies.filter(|b| b.bounds.len() == b.len()) {
+            self.body_reference.extend((0..b.len()).map(|k| {
+                let (x, q) = (b.position[k], b.orientation[k]);
+                BodyReference {
+                    centre: x,
+                    orientation: q,
+                    vertices: b.bounds[k]
+                        .vertices
+                        .map(|v| x + q.transform_vector(&b.offset[v as usize])),
+                }
+            }));
+        }
         std::mem::swap(&mut self.old_first, &mut store.first);
         std::mem::swap(&mut self.old_partner, &mut store.partner);
         std::mem::swap(&mut self.old_shear, &mut store.shear);
@@ -169,31 +259,35 @@ impl NeighborList {
             }
         };
 
+        // One visit per sphere: each fixed chunk of spheres lists its pairs into its own
+        // buffer (sphere order, each sphere's partners sorted), then the buffers are laid end
+        // to end. Chunk bounds do not depend on the thread count, so neither does the list.
         self.counts.clear();
         self.counts.resize(n, 0);
-        self.counts
+        let chunks = n.div_ceil(REBUILD_CHUNK);
+        self.chunk_partners.resize_with(chunks, Vec::new);
+        self.chunk_partners
             .par_iter_mut()
+            .zip(self.counts.par_chunks_mut(REBUILD_CHUNK))
             .enumerate()
-            .with_min_len(MIN_LEN)
-            .for_each(|(i, c)| {
-                let mut k = 0u32;
-                visit(i, &mut |_| k += 1);
-                *c = k;
+            .for_each(|(c, (buffer, counts))| {
+                buffer.clear();
+                for (k, count) in counts.iter_mut().enumerate() {
+                    let start = buffer.len();
+                    visit(c * REBUILD_CHUNK + k, &mut |j| buffer.push(j));
+                    buffer[start..].sort_unstable();
+                    *count = (buffer.len() - start) as u32;
+                }
             });
         for i in 0..n {
             store.first[i + 1] = store.first[i] + self.counts[i];
         }
         let total = store.first[n] as usize;
         store.partner.clear();
-        store.partner.resize(total, 0);
-        for_each_segment_mut(&mut store.partner, &store.first, |i, seg| {
-            let mut k = 0;
-            visit(i, &mut |j| {
-                seg[k] = j;
-                k += 1;
-            });
-            seg.sort_unstable();
-        });
+        store.partner.reserve(total);
+        for buffer in &self.chunk_partners[..chunks] {
+            store.partner.extend_from_slice(buffer);
+        }
 
         // Carry history: both old and new segments of sphere i are sorted by partner.
         store.shear.clear();

@@ -13,6 +13,7 @@ use crate::bond::BondForce;
 use crate::contact::{ContactKinematics, PairEffective};
 use crate::neighbor::NeighborList;
 use crate::parallel::{MIN_LEN, REDUCTION_CHUNK, par_max};
+use crate::rigid::SphereUpdate;
 use crate::watch::{Failure, Watch};
 use crate::world::{WALL_SLOTS, WallSlot, World};
 use nalgebra::{UnitQuaternion, Vector3};
@@ -59,6 +60,9 @@ pub struct Stepper {
     body_loads_step: Option<u64>,
     /// Rigid staples only: each body's rotation matrix and angular velocity.
     body_frames: Vec<(nalgebra::Matrix3<f64>, Vector3<f64>)>,
+    /// Rigid staples: the last step placed the spheres' centres but not yet their final
+    /// velocities and orientations.
+    spheres_behind: bool,
     /// The self-check run every `watch.every` steps and at the end of each [`Stepper::run`].
     pub watch: Watch,
     failure: Option<Failure>,
@@ -132,9 +136,10 @@ impl Stepper {
         rayon::join(
             || {
                 for _ in 0..steps {
-                    self.step(world);
+                    self.advance(world, false);
                     self.since_check += 1;
                     if self.since_check >= self.watch.every {
+                        self.sync_rigid_spheres(world);
                         self.check(world);
                         if self.failure.is_some() {
                             return;
@@ -142,6 +147,7 @@ impl Stepper {
                     }
                 }
                 if steps > 0 {
+                    self.sync_rigid_spheres(world);
                     self.check(world);
                 }
             },
@@ -151,8 +157,20 @@ impl Stepper {
 
     /// Advances `world` by one time step.
     pub fn step(&mut self, world: &mut World) {
+        self.advance(world, true);
+    }
+
+    /// One step; rigid staples leave their spheres' velocities and orientations as the force
+    /// evaluation needed them unless `sync` (nothing inside a run reads them before the next
+    /// drift places them again, and [`Stepper::sync_rigid_spheres`] catches up before anyone
+    /// looks: the bits are those of placing them every step).
+    fn advance(&mut self, world: &mut World, sync: bool) {
         if world.rigid.is_some() {
-            return self.step_rigid(world);
+            self.step_rigid(world);
+            if sync {
+                self.sync_rigid_spheres(world);
+            }
+            return;
         }
         if !world.forces_current {
             self.compute_forces(world);
@@ -180,14 +198,22 @@ impl Stepper {
         let bodies = world.rigid.as_mut().expect("rigid world");
         bodies.kick(&self.body_loads, 0.5 * dt);
         bodies.drift(dt);
-        bodies.place_spheres_with(&mut world.particles, true, &mut self.body_frames);
+        bodies.place_spheres_with(&mut world.particles, SphereUpdate::ForForces, &mut self.body_frames);
         world.time += dt;
         world.step += 1;
         self.compute_forces(world);
         self.sum_body_loads(world);
         let bodies = world.rigid.as_mut().expect("rigid world");
         bodies.kick(&self.body_loads, 0.5 * dt);
-        bodies.place_spheres_with(&mut world.particles, false, &mut self.body_frames);
+        self.spheres_behind = true;
+    }
+
+    /// Places rigid staples' spheres fully from their bodies if a step left them behind.
+    fn sync_rigid_spheres(&mut self, world: &mut World) {
+        if let (true, Some(bodies)) = (self.spheres_behind, world.rigid.as_ref()) {
+            bodies.place_spheres_with(&mut world.particles, SphereUpdate::Full, &mut self.body_frames);
+        }
+        self.spheres_behind = false;
     }
 
     /// Sums the sphere loads of the current evaluation into body loads.
@@ -213,12 +239,15 @@ impl Stepper {
         {
             self.index_bonds(world);
         }
-        if self
-            .neighbors
-            .needs_rebuild(&world.particles.position, &world.staples, world.skin)
-        {
+        let bodies = world.rigid.as_ref();
+        if self.neighbors.needs_rebuild(
+            &world.particles.position,
+            &world.staples,
+            world.skin,
+            bodies,
+        ) {
             self.neighbors
-                .rebuild(&world.particles, world.skin, &mut world.contacts);
+                .rebuild(&world.particles, world.skin, &mut world.contacts, bodies);
         }
         let World {
             model,
@@ -334,14 +363,24 @@ impl Stepper {
         // looks at every boundary.
         self.staple_reach_before.resize(staples.len(), u64::MAX);
         self.staple_reach.resize(staples.len(), u64::MAX);
+        // A rigid staple's bounding sphere is its body's (centre of mass, constant radius); a
+        // flexible one's is found from its spheres.
+        let body_spheres = world
+            .rigid
+            .as_ref()
+            .filter(|b| b.bounds.len() == staples.len())
+            .map(|b| (&b.position, &b.bounds));
         if boundaries.len() <= 64 {
             self.staple_reach
                 .par_iter_mut()
                 .enumerate()
                 .with_min_len(16)
                 .for_each(|(k, mask)| {
-                    *mask =
-                        reachable_boundaries(p, staples.spheres(k), boundaries, boundary_motion, t);
+                    let (centre, reach) = match body_spheres {
+                        Some((centre, bounds)) => (centre[k], bounds[k].reach + 1e-9),
+                        None => bounding_sphere(p, staples.spheres(k)),
+                    };
+                    *mask = reachable_boundaries(&centre, reach, boundaries, boundary_motion, t);
                 });
         }
         let (staple_reach, staple_reach_before) = (&self.staple_reach, &self.staple_reach_before);
@@ -445,28 +484,40 @@ impl Stepper {
     }
 }
 
-/// Bit b set when boundary b is active and overlaps the bounding sphere of `spheres` (centred
-/// on their mean, reaching every sphere's surface, plus 1 nm against round-off): no sphere of
-/// the staple can touch a boundary whose bit is clear.
-fn reachable_boundaries(
+/// Centre (the mean) and radius of a sphere holding every surface of `spheres`, plus 1 nm
+/// against round-off.
+fn bounding_sphere(
     p: &crate::world::Particles,
     spheres: std::ops::Range<usize>,
-    boundaries: &[crate::boundary::Boundary],
-    motion: &[(Vector3<f64>, Vector3<f64>)],
-    t: f64,
-) -> u64 {
+) -> (Vector3<f64>, f64) {
     let n = spheres.len();
     if n == 0 {
-        return 0;
+        return (Vector3::zeros(), -1.0);
     }
     let centre = p.position[spheres.clone()].iter().sum::<Vector3<f64>>() / n as f64;
     let reach = spheres
         .map(|i| (p.position[i] - centre).norm() + p.radius[i])
         .fold(0.0, f64::max)
         + 1e-9;
+    (centre, reach)
+}
+
+/// Bit b set when boundary b is active and overlaps the sphere (`centre`, `reach`): no sphere
+/// inside it can touch a boundary whose bit is clear. A negative `reach` (no spheres) reaches
+/// nothing.
+fn reachable_boundaries(
+    centre: &Vector3<f64>,
+    reach: f64,
+    boundaries: &[crate::boundary::Boundary],
+    motion: &[(Vector3<f64>, Vector3<f64>)],
+    t: f64,
+) -> u64 {
+    if reach < 0.0 {
+        return 0;
+    }
     let mut mask = 0u64;
     for (b, wall) in boundaries.iter().enumerate() {
-        if wall.active && wall.may_touch(&motion[b].0, t, &centre, reach) {
+        if wall.active && wall.may_touch(&motion[b].0, t, centre, reach) {
             mask |= 1 << b;
         }
     }

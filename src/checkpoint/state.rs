@@ -553,6 +553,7 @@ fn read_body(f: &hdf5::File) -> hdf5::Result<Body> {
             frozen: frozen.iter().map(|&b| b != 0).collect(),
             offset: read_vec3(&g, "sphere_offset")?,
             sphere_orientation: read_quat(&g, "sphere_orientation")?,
+            bounds: Vec::new(),
         };
         if r.len() != staples.len() || r.offset.len() != n || r.sphere_orientation.len() != n {
             return Ok(Err(
@@ -585,11 +586,16 @@ fn read_body(f: &hdf5::File) -> hdf5::Result<Body> {
         }
     }
     if particles.velocity.len() != n
+        || particles.radius.len() != n
         || force.len() != n
         || staples.first_sphere.last().copied().unwrap_or(0) as usize != n
     {
         return Ok(Err("particle datasets have inconsistent lengths".into()));
     }
+    let rigid = rigid.map(|mut r| {
+        r.set_bounds(&staples, &particles.radius);
+        r
+    });
     let world = World {
         model,
         particles,

@@ -2,7 +2,9 @@
 //!
 //! A rigid staple keeps its spheres in [`crate::world::Particles`], placed from the body after
 //! every drift, so contacts, walls, rods, the watch, checkpoints and analysis see spheres exactly
-//! as for flexible staples. What goes is the bond network and its stiffness: the time step is set
+//! as for flexible staples. (Within [`crate::Stepper::run`] only what the forces read is placed
+//! each step; velocities after the last kick and orientations are placed when the run ends or
+//! the watch looks.) What goes is the bond network and its stiffness: the time step is set
 //! by the contacts alone ([`crate::timestep::TimeStepLimits::contact`]), about 4.7× the flexible
 //! one for the paper's staple.
 //!
@@ -63,6 +65,45 @@ pub struct RigidBodies {
     pub offset: Vec<Vector3<f64>>,
     /// Per sphere: its orientation relative to its body's (kept for the bond frames).
     pub sphere_orientation: Vec<UnitQuaternion<f64>>,
+    /// Per body: where its spheres can be, derived from `offset`, the staple shapes and the
+    /// sphere radii by [`RigidBodies::set_bounds`] (not stored).
+    pub bounds: Vec<BodyBounds>,
+}
+
+/// What bounds the spheres of one rigid body, for tests that skip work per body.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct BodyBounds {
+    /// Radius about the centre of mass that holds every sphere's surface, m.
+    pub reach: f64,
+    /// Sphere indices of the backbone's vertices: leg-1 tip, corner 1, corner 2, leg-2 tip
+    /// (for a staple whose sphere count is not its shape's: first, first, last, last).
+    pub vertices: [u32; 4],
+    /// Largest distance of a sphere centre from the polyline through the vertices, m (round-off
+    /// for a staple frozen straight, the bending it had for one frozen from a bent state).
+    pub off_backbone: f64,
+}
+
+/// Distance from `x` to the segment from `a` to `b`, m.
+fn distance_to_segment(x: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
+    let ab = b - a;
+    let len2 = ab.norm_squared();
+    let s = if len2 > 0.0 {
+        ((x - a).dot(&ab) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (x - (a + s * ab)).norm()
+}
+
+/// Which sphere variables [`RigidBodies::place_spheres_with`] sets from the bodies.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SphereUpdate {
+    /// Velocity and spin only (the bodies were kicked, not moved).
+    Motion,
+    /// Centre, velocity and spin: what the force evaluation reads.
+    ForForces,
+    /// Everything, orientation included (for anything that reads the whole sphere state).
+    Full,
 }
 
 /// What freezing flexible staples into rigid bodies changed.
@@ -124,9 +165,10 @@ impl RigidBodies {
             b.principal_inertia.push(props.principal_inertia);
             b.frozen.push(r.clone().any(|i| p.frozen[i]));
         }
+        b.set_bounds(staples, &p.radius);
         let old_velocity = p.velocity.clone();
         let old_position = p.position.clone();
-        b.place_spheres(p, true);
+        b.place_spheres(p, SphereUpdate::Full);
         let position_max = old_position
             .iter()
             .zip(&p.position)
@@ -147,6 +189,44 @@ impl RigidBodies {
         (b, residual)
     }
 
+    /// Fills [`RigidBodies::bounds`] from the offsets, the staple shapes and the sphere radii
+    /// `radius`, m.
+    pub fn set_bounds(&mut self, staples: &Staples, radius: &[f64]) {
+        self.bounds = (0..staples.len())
+            .map(|k| {
+                let r = staples.spheres(k);
+                if r.is_empty() {
+                    return BodyBounds::default();
+                }
+                let reach = r
+                    .clone()
+                    .map(|i| self.offset[i].norm() + radius[i])
+                    .fold(0.0, f64::max);
+                let shape = staples.shapes.get(staples.shape[k] as usize);
+                let local = match shape {
+                    Some(s) if s.sphere_positions.len() == r.len() => {
+                        [s.leg1_tip, s.corner1, s.corner2, s.leg2_tip]
+                    }
+                    _ => [0, 0, r.len() - 1, r.len() - 1],
+                };
+                let vertices = local.map(|v| (r.start + v) as u32);
+                let o = vertices.map(|v| self.offset[v as usize]);
+                let off_backbone = r
+                    .map(|i| {
+                        (0..3)
+                            .map(|s| distance_to_segment(&self.offset[i], &o[s], &o[s + 1]))
+                            .fold(f64::INFINITY, f64::min)
+                    })
+                    .fold(0.0, f64::max);
+                BodyBounds {
+                    reach,
+                    vertices,
+                    off_backbone,
+                }
+            })
+            .collect();
+    }
+
     /// Each body's rotation matrix and world angular velocity into `out` (once per step, not
     /// per sphere).
     fn frames(&self, out: &mut Vec<(Matrix3<f64>, Vector3<f64>)>) {
@@ -165,10 +245,9 @@ impl RigidBodies {
             .collect_into_vec(out);
     }
 
-    /// Sets every sphere's velocity and spin from its body, and with `positions` also its
-    /// centre and orientation.
-    pub fn place_spheres(&self, p: &mut Particles, positions: bool) {
-        self.place_spheres_with(p, positions, &mut Vec::new());
+    /// Sets the sphere variables `what` names from the bodies.
+    pub fn place_spheres(&self, p: &mut Particles, what: SphereUpdate) {
+        self.place_spheres_with(p, what, &mut Vec::new());
     }
 
     /// [`RigidBodies::place_spheres`] with caller-owned scratch for the body frames (the
@@ -176,7 +255,7 @@ impl RigidBodies {
     pub fn place_spheres_with(
         &self,
         p: &mut Particles,
-        positions: bool,
+        what: SphereUpdate,
         frames: &mut Vec<(Matrix3<f64>, Vector3<f64>)>,
     ) {
         self.frames(frames);
@@ -201,8 +280,10 @@ impl RigidBodies {
                 let k = staple[i] as usize;
                 let (r, omega) = &frames[k];
                 let arm = r * self.offset[i];
-                if positions {
+                if what != SphereUpdate::Motion {
                     *x = self.position[k] + arm;
+                }
+                if what == SphereUpdate::Full {
                     *q = self.orientation[k] * self.sphere_orientation[i];
                 }
                 *v = self.velocity[k] + omega.cross(&arm);

@@ -5,7 +5,7 @@ use crate::common::*;
 use crate::conservation::box_scene;
 use nalgebra::{UnitQuaternion, Vector3};
 use tangle::boundary::{Boundary, Motion, Plane, Shape};
-use tangle::rigid::StapleModel;
+use tangle::rigid::{SphereUpdate, StapleModel};
 use tangle::{Placement, Stepper, World};
 
 /// One paper staple spinning in free space about an axis close to its intermediate principal
@@ -28,7 +28,7 @@ fn spinning_staple() -> World {
     let w_body = Vector3::new(4.0, 200.0, 3.0);
     let l_body = b.principal_inertia[0].component_mul(&w_body);
     b.angular_momentum[0] = b.orientation[0].transform_vector(&l_body);
-    b.place_spheres(&mut w.particles, false);
+    b.place_spheres(&mut w.particles, SphereUpdate::Motion);
     w
 }
 

@@ -80,3 +80,94 @@ fn the_skin_changes_the_cost_not_the_result() {
         assert!(bits(&thin) == bits(&thick), "{model:?}");
     }
 }
+
+/// Positions, velocities, spins and orientations, bit for bit.
+fn full_bits(w: &World) -> Vec<u64> {
+    let p = &w.particles;
+    let q = p.orientation.iter().flat_map(|q| q.coords.iter().copied());
+    bits(w)
+        .into_iter()
+        .chain(q.map(f64::to_bits))
+        .collect()
+}
+
+#[test]
+fn rigid_runs_place_spheres_only_when_someone_looks() {
+    // Inside `run` a rigid step leaves the spheres' final velocities and orientations for the
+    // end of the run (or the next watch check); `step` places them every time.
+    let mut lazy = thrown(StapleModel::Rigid);
+    let mut eager = lazy.clone();
+    let (mut sl, mut se) = (Stepper::new(&lazy), Stepper::new(&eager));
+    let mut pushed = 0;
+    for chunk in [1u64, 7, 300, 2000, 1, 2000] {
+        sl.run(&mut lazy, chunk);
+        for _ in 0..chunk {
+            se.step(&mut eager);
+            pushed += eager.boundary_force.iter().any(|f| f.norm() > 0.0) as u64;
+        }
+        assert!(full_bits(&lazy) == full_bits(&eager), "after a run of {chunk}");
+    }
+    assert!(pushed > 0, "the staples must reach the walls");
+}
+
+#[test]
+fn the_per_body_rebuild_test_never_rebuilds_later_than_the_per_sphere_one() {
+    // Staples bent a little by flexible steps before they are frozen, so the spheres are off
+    // the straight backbone and the bound has to cover that too.
+    let mut w = thrown(StapleModel::Flexible);
+    let mut s = Stepper::new(&w);
+    s.run(&mut w, 3000);
+    w.set_staple_model(StapleModel::Rigid);
+    let bent = w.rigid.as_ref().unwrap().bounds.iter().map(|b| b.off_backbone);
+    let bent = bent.fold(0.0, f64::max);
+    println!("largest sphere distance off the backbone: {bent:.3e} m");
+    assert!(bent > 1e-12, "the staples should have been frozen bent");
+
+    let mut list = tangle::neighbor::NeighborList::default();
+    let mut store = w.contacts.clone();
+    list.rebuild(&w.particles, w.skin, &mut store, w.rigid.as_ref());
+    // Arbitrary rigid motions: a shift up to 0.3 mm and a turn up to 0.08 rad per body.
+    let mut seed = 0x9e3779b97f4a7c15u64;
+    let mut uniform = move || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    for trial in 0..20 {
+        let mut moved = w.clone();
+        let bodies = moved.rigid.as_mut().unwrap();
+        for k in 0..bodies.len() {
+            let shift = Vector3::new(uniform(), uniform(), uniform()) * 0.3e-3;
+            let turn = Vector3::new(uniform(), uniform(), uniform()) * (0.08 / 3f64.sqrt());
+            bodies.position[k] += shift;
+            bodies.orientation[k] = nalgebra::UnitQuaternion::from_scaled_axis(turn)
+                * bodies.orientation[k];
+        }
+        bodies.place_spheres(&mut moved.particles, tangle::rigid::SphereUpdate::Full);
+        // The smallest skin each test still accepts, found on a 0.1 % grid.
+        let threshold = |list: &mut tangle::neighbor::NeighborList, by_body: bool| {
+            let bodies = by_body.then(|| moved.rigid.as_ref().unwrap());
+            (1..=4000)
+                .map(|k| k as f64 * 1e-6)
+                .find(|&skin| {
+                    !list.needs_rebuild(&moved.particles.position, &moved.staples, skin, bodies)
+                })
+                .expect("a skin of 4 mm holds any of these motions")
+        };
+        let (sphere, body) = (threshold(&mut list, false), threshold(&mut list, true));
+        assert!(
+            body >= sphere,
+            "trial {trial}: the body test accepts {body:e} m, the spheres need {sphere:e} m"
+        );
+        // Tight: the vertices are exact for spheres on the backbone, so the bound exceeds the
+        // true displacement by at most the bent staples' 2·sin(φ/2)·δ for each of the two
+        // staples (φ ≤ 0.08 rad here), plus the 1 µm grid.
+        let slack = 2.0 * (2.0 * (0.04f64).sin() * bent) + 1e-6;
+        assert!(
+            body <= sphere * 1.001 + slack,
+            "trial {trial}: bound {body:e} m is loose against {sphere:e} m"
+        );
+        if trial < 3 {
+            println!("trial {trial}: spheres need {sphere:.3e} m, the bodies {body:.3e} m");
+        }
+    }
+}
