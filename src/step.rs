@@ -24,7 +24,6 @@ struct PairOut {
     force_i: Vector3<f64>,
     torque_i: Vector3<f64>,
     torque_j: Vector3<f64>,
-    touching: bool,
 }
 
 /// Per-sphere boundary forces of one evaluation, for the reaction totals.
@@ -37,6 +36,10 @@ pub struct Stepper {
     pub neighbors: NeighborList,
     bond_out: Vec<BondForce>,
     pair_out: Vec<PairOut>,
+    /// Per listed pair, whether it touches: apart from `pair_out` so that the gather's look at
+    /// a pair that does not touch (most of them) reads one byte, not a record from anywhere in
+    /// memory (that random read was 13 % of a rigid step).
+    pair_touching: Vec<bool>,
     bond_first: Vec<u32>,
     bond_entry: Vec<u32>,
     wall_out: Vec<WallOut>,
@@ -292,15 +295,17 @@ impl Stepper {
 
         // Pass 2: sphere pairs.
         self.pair_out.resize(contacts.len(), PairOut::default());
+        self.pair_touching.resize(contacts.len(), false);
         let pair_first = &self.neighbors.pair_first;
         contacts
             .partner
             .par_iter()
             .zip(contacts.shear.par_iter_mut())
             .zip(self.pair_out.par_iter_mut())
+            .zip(self.pair_touching.par_iter_mut())
             .enumerate()
             .with_min_len(MIN_LEN)
-            .for_each(|(k, ((&j, shear), out))| {
+            .for_each(|(k, (((&j, shear), out), touching))| {
                 let i = pair_first[k] as usize;
                 let j = j as usize;
                 let d = p.position[i] - p.position[j];
@@ -309,7 +314,7 @@ impl Stepper {
                 let dist2 = d.norm_squared();
                 if dist2 >= reach * reach {
                     *shear = Vector3::zeros();
-                    out.touching = false;
+                    *touching = false;
                     return;
                 }
                 let dist = dist2.sqrt();
@@ -336,16 +341,17 @@ impl Stepper {
                     force_i: c.force,
                     torque_i: -ai * arm,
                     torque_j: -aj * arm,
-                    touching: true,
                 };
+                *touching = true;
             });
 
         // Pass 3: gather per sphere, boundaries included.
         let gravity = model.gravity;
         let (bond_first, bond_entry, bond_out) =
             (&self.bond_first, &self.bond_entry, &self.bond_out);
-        let (pair_out, incoming_first, incoming_pair) = (
+        let (pair_out, pair_touching, incoming_first, incoming_pair) = (
             &self.pair_out,
+            &self.pair_touching,
             &self.neighbors.incoming_first,
             &self.neighbors.incoming_pair,
         );
@@ -413,16 +419,17 @@ impl Stepper {
                         tq += o.torque_j;
                     }
                 }
-                for o in &pair_out[first[i] as usize..first[i + 1] as usize] {
-                    if o.touching {
+                for k in first[i] as usize..first[i + 1] as usize {
+                    if pair_touching[k] {
+                        let o = &pair_out[k];
                         f += o.force_i;
                         tq += o.torque_i;
                     }
                 }
                 for &k in &incoming_pair[incoming_first[i] as usize..incoming_first[i + 1] as usize]
                 {
-                    let o = &pair_out[k as usize];
-                    if o.touching {
+                    if pair_touching[k as usize] {
+                        let o = &pair_out[k as usize];
                         f -= o.force_i;
                         tq += o.torque_j;
                     }
