@@ -201,7 +201,11 @@ impl Stepper {
         let bodies = world.rigid.as_mut().expect("rigid world");
         bodies.kick(&self.body_loads, 0.5 * dt);
         bodies.drift(dt);
-        bodies.place_spheres_with(&mut world.particles, SphereUpdate::ForForces, &mut self.body_frames);
+        bodies.place_spheres_with(
+            &mut world.particles,
+            SphereUpdate::ForForces,
+            &mut self.body_frames,
+        );
         world.time += dt;
         world.step += 1;
         self.compute_forces(world);
@@ -214,7 +218,11 @@ impl Stepper {
     /// Places rigid staples' spheres fully from their bodies if a step left them behind.
     fn sync_rigid_spheres(&mut self, world: &mut World) {
         if let (true, Some(bodies)) = (self.spheres_behind, world.rigid.as_ref()) {
-            bodies.place_spheres_with(&mut world.particles, SphereUpdate::Full, &mut self.body_frames);
+            bodies.place_spheres_with(
+                &mut world.particles,
+                SphereUpdate::Full,
+                &mut self.body_frames,
+            );
         }
         self.spheres_behind = false;
     }

@@ -972,6 +972,17 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             };
             world.set_staple_model(model);
             if let Some(s) = skin {
+                // The pair list grows with the cube of the skin: a skin in metres meant as
+                // diameters (0.5) would list every pair of the bed and exhaust the memory.
+                let d = 2.0 * world.particles.radius.iter().cloned().fold(0.0, f64::max);
+                if !(s >= 0.0 && s <= 4.0 * d) {
+                    return Err(BadInput(format!(
+                        "--skin {s} m is outside 0 to 4 sphere diameters (0 to {:.3e} m); give it in metres, e.g. {:.3e} for half a diameter",
+                        4.0 * d,
+                        0.5 * d
+                    ))
+                    .into());
+                }
                 world.skin = s;
             }
             println!(

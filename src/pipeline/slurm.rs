@@ -20,9 +20,14 @@ use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-/// Sphere-steps per second assumed for one task when estimating time limits: about half of what
-/// `make bench` measures on two cores, for slower or shared cluster nodes.
+/// Sphere-steps per second assumed for one task of flexible staples when estimating time
+/// limits: about half of what `make bench` measures on two cores, for slower or shared nodes.
 pub const ASSUMED_SPHERE_STEPS_PER_SECOND: f64 = 5e6;
+
+/// The same for rigid staples, which skip the bonds: on the vibrating 1,000-staple bed a rigid
+/// sphere-step costs 1/2.9 of a flexible one (`tangle bench speed --state … --model rigid` and
+/// `--model flexible`, `docs/accuracy/rigid_speed_1000.txt`), so 2.9 × the flexible assumption.
+pub const ASSUMED_RIGID_SPHERE_STEPS_PER_SECOND: f64 = 2.9 * ASSUMED_SPHERE_STEPS_PER_SECOND;
 
 /// Estimated time limits are this many times the assumed run time, plus [`TIME_FLOOR_S`].
 pub const TIME_SAFETY: f64 = 2.0;
@@ -114,8 +119,12 @@ pub fn slurm_time(seconds: f64) -> String {
     )
 }
 
-fn limit(sphere_steps: f64) -> String {
-    let s = TIME_SAFETY * sphere_steps / ASSUMED_SPHERE_STEPS_PER_SECOND + TIME_FLOOR_S;
+fn limit(sphere_steps: f64, model: crate::rigid::StapleModel) -> String {
+    let rate = match model {
+        crate::rigid::StapleModel::Rigid => ASSUMED_RIGID_SPHERE_STEPS_PER_SECOND,
+        crate::rigid::StapleModel::Flexible => ASSUMED_SPHERE_STEPS_PER_SECOND,
+    };
+    let s = TIME_SAFETY * sphere_steps / rate + TIME_FLOOR_S;
     slurm_time(s.min(TIME_CAP_S))
 }
 
@@ -124,8 +133,8 @@ pub fn estimate(spec: &PipelineSpec) -> Result<(String, String, String, String),
     let staple = spec.pluviation.staple;
     let model = Model::new(spec.model, staple).map_err(|e| e.to_string())?;
     let shape = staple.build().map_err(|e| e.to_string())?;
-    // Each stage at its staple model's step (rigid staples: the contact limit alone); the
-    // assumed rate per sphere-step is the flexible one, an overestimate for rigid stages.
+    // Each stage at its staple model's step (rigid staples: the contact limit alone) and its
+    // model's rate per sphere-step.
     let limits = crate::timestep::limits(
         &model,
         std::slice::from_ref(&shape),
@@ -152,9 +161,9 @@ pub fn estimate(spec: &PipelineSpec) -> Result<(String, String, String, String),
         / dt_for(p.staple_model);
     let mem_mb = 512.0 + 8.0 * spheres / 1024.0;
     Ok((
-        limit(spheres * pluviation),
-        limit(spheres * vibration),
-        limit(spheres * pull),
+        limit(spheres * pluviation, spec.pluviation.staple_model),
+        limit(spheres * vibration, spec.vibration.staple_model),
+        limit(spheres * pull, p.staple_model),
         format!("{}M", mem_mb.ceil() as u64),
     ))
 }

@@ -85,10 +85,7 @@ fn the_skin_changes_the_cost_not_the_result() {
 fn full_bits(w: &World) -> Vec<u64> {
     let p = &w.particles;
     let q = p.orientation.iter().flat_map(|q| q.coords.iter().copied());
-    bits(w)
-        .into_iter()
-        .chain(q.map(f64::to_bits))
-        .collect()
+    bits(w).into_iter().chain(q.map(f64::to_bits)).collect()
 }
 
 #[test]
@@ -105,7 +102,10 @@ fn rigid_runs_place_spheres_only_when_someone_looks() {
             se.step(&mut eager);
             pushed += eager.boundary_force.iter().any(|f| f.norm() > 0.0) as u64;
         }
-        assert!(full_bits(&lazy) == full_bits(&eager), "after a run of {chunk}");
+        assert!(
+            full_bits(&lazy) == full_bits(&eager),
+            "after a run of {chunk}"
+        );
     }
     assert!(pushed > 0, "the staples must reach the walls");
 }
@@ -118,7 +118,13 @@ fn the_per_body_rebuild_test_never_rebuilds_later_than_the_per_sphere_one() {
     let mut s = Stepper::new(&w);
     s.run(&mut w, 3000);
     w.set_staple_model(StapleModel::Rigid);
-    let bent = w.rigid.as_ref().unwrap().bounds.iter().map(|b| b.off_backbone);
+    let bent = w
+        .rigid
+        .as_ref()
+        .unwrap()
+        .bounds
+        .iter()
+        .map(|b| b.off_backbone);
     let bent = bent.fold(0.0, f64::max);
     println!("largest sphere distance off the backbone: {bent:.3e} m");
     assert!(bent > 1e-12, "the staples should have been frozen bent");
@@ -129,7 +135,9 @@ fn the_per_body_rebuild_test_never_rebuilds_later_than_the_per_sphere_one() {
     // Arbitrary rigid motions: a shift up to 0.3 mm and a turn up to 0.08 rad per body.
     let mut seed = 0x9e3779b97f4a7c15u64;
     let mut uniform = move || {
-        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
     };
     for trial in 0..20 {
@@ -139,8 +147,8 @@ fn the_per_body_rebuild_test_never_rebuilds_later_than_the_per_sphere_one() {
             let shift = Vector3::new(uniform(), uniform(), uniform()) * 0.3e-3;
             let turn = Vector3::new(uniform(), uniform(), uniform()) * (0.08 / 3f64.sqrt());
             bodies.position[k] += shift;
-            bodies.orientation[k] = nalgebra::UnitQuaternion::from_scaled_axis(turn)
-                * bodies.orientation[k];
+            bodies.orientation[k] =
+                nalgebra::UnitQuaternion::from_scaled_axis(turn) * bodies.orientation[k];
         }
         bodies.place_spheres(&mut moved.particles, tangle::rigid::SphereUpdate::Full);
         // The smallest skin each test still accepts, found on a 0.1 % grid.

@@ -95,3 +95,41 @@ fn truncated_or_foreign_state_files_exit_2_and_destroy_nothing() {
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("schema_version 99"), "{err}");
 }
+
+#[test]
+fn a_bench_skin_given_in_diameters_instead_of_metres_exits_2_before_any_work() {
+    // 0.5 m would list every sphere pair of the bed and exhaust the memory.
+    let o = tangle()
+        .args([
+            "bench",
+            "speed",
+            "--staples",
+            "2",
+            "--steps",
+            "1",
+            "--skin",
+            "0.5",
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("--skin 0.5 m") && err.contains("metres"),
+        "{err}"
+    );
+    let o = tangle()
+        .args([
+            "bench",
+            "speed",
+            "--staples",
+            "2",
+            "--steps",
+            "1",
+            "--skin",
+            "2.25e-4",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}

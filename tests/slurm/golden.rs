@@ -126,3 +126,35 @@ fn time_limits_grow_with_the_work_and_stop_at_the_cap() {
     assert_eq!(small, "514M");
     assert!(pl.starts_with("0-00:1"), "{pl}");
 }
+
+#[test]
+fn rigid_stages_are_estimated_at_the_rigid_rate() {
+    use tangle::pipeline::slurm::{
+        ASSUMED_RIGID_SPHERE_STEPS_PER_SECOND, ASSUMED_SPHERE_STEPS_PER_SECOND, TIME_FLOOR_S,
+    };
+    use tangle::rigid::StapleModel;
+    let seconds = |t: &str| {
+        let (days, hms) = t.split_once('-').unwrap();
+        let f: Vec<f64> = hms.split(':').map(|x| x.parse().unwrap()).collect();
+        days.parse::<f64>().unwrap() * 86400.0 + f[0] * 3600.0 + f[1] * 60.0 + f[2]
+    };
+    let mut spec = spec();
+    spec.pluviation.staples = 1000;
+    spec.vibration.cycles = 20;
+    spec.vibration.frequency = 20.0;
+    let (_, flexible, _, _) = tangle::pipeline::slurm::estimate(&spec).unwrap();
+    spec.vibration.staple_model = StapleModel::Rigid;
+    let (_, rigid, _, _) = tangle::pipeline::slurm::estimate(&spec).unwrap();
+    let model = tangle::Model::new(spec.model, spec.pluviation.staple).unwrap();
+    let shape = spec.pluviation.staple.build().unwrap();
+    let l = tangle::timestep::limits(&model, &[shape], tangle::timestep::DEFAULT_REFERENCE_SPEED);
+    let expected = (l.critical() / l.contact)
+        * (ASSUMED_SPHERE_STEPS_PER_SECOND / ASSUMED_RIGID_SPHERE_STEPS_PER_SECOND);
+    let ratio = (seconds(&rigid) - TIME_FLOOR_S) / (seconds(&flexible) - TIME_FLOOR_S);
+    println!("vibration limits: flexible {flexible}, rigid {rigid}");
+    // Whole minutes of rounding on an hours-long limit.
+    assert!(
+        (ratio / expected - 1.0).abs() < 0.02,
+        "{ratio} vs {expected}"
+    );
+}
