@@ -1,8 +1,10 @@
-//! Rigid against flexible staples on the statistical observables of the protocol (issue 7):
-//! the packing fraction after pluviation, ⟨T⟩ after N cycles, and the strengths of the pull
-//! (⟨ln F_s⟩, σ), each over several seeds with 95 % confidence intervals, and the wall time of
-//! every stage. Trajectories of a granular bed diverge, so the two models are compared as
-//! distributions over seeds, never run against run.
+//! Configurations compared on the statistical observables of the protocol: the packing
+//! fraction after pluviation, ⟨T⟩ after N cycles, and the strengths of the pull (⟨ln F_s⟩),
+//! each over several seeds with 95 % confidence intervals, and the wall time of every stage.
+//! Trajectories of a granular bed diverge, so configurations are compared as distributions
+//! over seeds, never run against run. Two studies use it: rigid against flexible staples
+//! (`tangle bench models`, issue 7) and the speed knobs of issue 6 (`tangle bench seeds`:
+//! time-step fraction, stiffness scaling, sphere spacing).
 
 use crate::Model;
 use crate::analysis::entanglement::mean_entanglement;
@@ -118,6 +120,144 @@ pub fn run_chain(
     })
 }
 
+/// One configuration of a study: a pipeline with its knobs set, and the stage models.
+#[derive(Debug, Clone)]
+pub struct StudyConfig {
+    /// Name in tables and CSV rows.
+    pub label: String,
+    /// Pluviation, vibration and pull settings (and the model parameters).
+    pub spec: PipelineSpec,
+    /// Staple model of each stage.
+    pub models: StageModels,
+}
+
+/// Header of [`csv_row`]'s table after its first column (the configuration's label).
+pub const CSV_COLUMNS: &str = "seed,packing_fraction,mean_T,peaks,mean_ln_strength,peak_force_N,wall_pluviation_s,wall_vibration_s,wall_pull_s,steps_pluviation,steps_vibration,steps_pull\n";
+
+/// One CSV row (with newline) of chain `r` of configuration `label`.
+pub fn csv_row(label: &str, r: &ChainResult) -> String {
+    format!(
+        "{label},{},{:.6},{:.6},{},{:.6},{:.6e},{:.3},{:.3},{:.3},{},{},{}\n",
+        r.seed,
+        r.packing_fraction,
+        r.mean_t,
+        r.strengths.len(),
+        r.mean_ln_strength(),
+        r.peak_force,
+        r.wall_s[0],
+        r.wall_s[1],
+        r.wall_s[2],
+        r.steps[0],
+        r.steps[1],
+        r.steps[2]
+    )
+}
+
+/// One terminal line on chain `r` of configuration `label`.
+pub fn summary_line(label: &str, r: &ChainResult) -> String {
+    format!(
+        "{label} seed {}: packing {:.4}, <T> {:.3}, {} peaks, <ln F> {:.3}, wall {:.1}/{:.1}/{:.1} s",
+        r.seed,
+        r.packing_fraction,
+        r.mean_t,
+        r.strengths.len(),
+        r.mean_ln_strength(),
+        r.wall_s[0],
+        r.wall_s[1],
+        r.wall_s[2]
+    )
+}
+
+/// Runs every seed of every configuration, configuration by configuration (θ = `theta_deg`,
+/// `cycles` vibration cycles); `done` sees each chain as it ends. Results by configuration.
+pub fn run_study(
+    configs: &[StudyConfig],
+    theta_deg: f64,
+    seeds: &[u64],
+    cycles: u64,
+    mut done: impl FnMut(&StudyConfig, &ChainResult),
+) -> anyhow::Result<Vec<Vec<ChainResult>>> {
+    let mut all = Vec::with_capacity(configs.len());
+    for c in configs {
+        let mut results = Vec::with_capacity(seeds.len());
+        for &seed in seeds {
+            let r = run_chain(&c.spec, theta_deg, seed, cycles, c.models)
+                .map_err(|e| e.context(format!("{} seed {seed}", c.label)))?;
+            done(c, &r);
+            results.push(r);
+        }
+        all.push(results);
+    }
+    Ok(all)
+}
+
+/// The observables of a study's tables: name and value per chain.
+type Observable = (&'static str, fn(&ChainResult) -> f64);
+
+const OBSERVABLES: [Observable; 5] = [
+    ("packing fraction after pluviation", |r| r.packing_fraction),
+    ("⟨T⟩ after the vibration", |r| r.mean_t),
+    ("⟨ln F_s⟩ of the pull (F in N)", |r| {
+        r.mean_ln_strength()
+    }),
+    ("largest pull force (mN)", |r| 1e3 * r.peak_force),
+    ("peaks per pull", |r| r.strengths.len() as f64),
+];
+
+/// Markdown tables of a study: each observable's mean ± 95 % half-width per configuration and
+/// every other configuration's difference from the first (Welch), then the mean wall time of
+/// each stage and the speed-up over the first.
+pub fn summary_tables(labels: &[String], results: &[Vec<ChainResult>]) -> String {
+    let others = &labels[1..];
+    let mut md = String::from("| observable |");
+    for l in labels {
+        md.push_str(&format!(" {l} |"));
+    }
+    for l in others {
+        md.push_str(&format!(" {l} − {} |", labels[0]));
+    }
+    md.push_str(&format!("\n|---|{}\n", "---|".repeat(2 * labels.len() - 1)));
+    for (name, get) in OBSERVABLES {
+        let v: Vec<Vec<f64>> = results
+            .iter()
+            .map(|c| c.iter().map(get).collect())
+            .collect();
+        md.push_str(&format!("| {name} |"));
+        for x in &v {
+            let (m, h) = mean_ci95(x);
+            md.push_str(&format!(" {m:.4} ± {h:.4} |"));
+        }
+        for x in &v[1..] {
+            let (d, h) = difference_ci95(x, &v[0]);
+            md.push_str(&format!(" {d:+.4} ± {h:.4} |"));
+        }
+        md.push('\n');
+    }
+    md.push_str("\n| stage |");
+    for l in labels {
+        md.push_str(&format!(" {l} wall s |"));
+    }
+    for l in others {
+        md.push_str(&format!(" speed-up {l} |"));
+    }
+    md.push_str(&format!("\n|---|{}\n", "---|".repeat(2 * labels.len() - 1)));
+    for (k, stage) in ["pluviation", "vibration", "pull"].iter().enumerate() {
+        let m: Vec<f64> = results
+            .iter()
+            .map(|c| mean_ci95(&c.iter().map(|r| r.wall_s[k]).collect::<Vec<_>>()).0)
+            .collect();
+        md.push_str(&format!("| {stage} |"));
+        for x in &m {
+            md.push_str(&format!(" {x:.2} |"));
+        }
+        for x in &m[1..] {
+            md.push_str(&format!(" {:.2} |", m[0] / x));
+        }
+        md.push('\n');
+    }
+    md
+}
+
 /// Mean, variance of the mean (s²/n) and count of the finite `values`.
 fn moments(values: &[f64]) -> (f64, f64, f64) {
     let v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
@@ -158,6 +298,50 @@ pub fn difference_ci95(a: &[f64], b: &[f64]) -> (f64, f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn chain(seed: u64, packing: f64, wall: f64) -> ChainResult {
+        ChainResult {
+            models: [
+                StapleModel::Rigid,
+                StapleModel::Rigid,
+                StapleModel::Flexible,
+            ],
+            seed,
+            packing_fraction: packing,
+            mean_t: 1.0,
+            strengths: vec![1e-3, 2e-3],
+            peak_force: 2e-3,
+            wall_s: [wall, 2.0 * wall, 3.0 * wall],
+            steps: [10, 20, 30],
+        }
+    }
+
+    #[test]
+    fn summary_tables_compare_every_configuration_with_the_first() {
+        let labels = vec!["a".to_string(), "b".to_string(), "c".to_string()];
+        let results = vec![
+            vec![chain(1, 0.10, 4.0), chain(2, 0.12, 4.0)],
+            vec![chain(1, 0.20, 2.0), chain(2, 0.22, 2.0)],
+            vec![chain(1, 0.10, 1.0), chain(2, 0.12, 1.0)],
+        ];
+        let md = summary_tables(&labels, &results);
+        let lines: Vec<&str> = md.lines().collect();
+        assert_eq!(lines[0], "| observable | a | b | c | b − a | c − a |");
+        assert_eq!(lines[1], "|---|---|---|---|---|---|");
+        // Packing: means 0.11, 0.21, 0.11; b − a = +0.1 exactly, c − a = 0.
+        assert!(lines[2].starts_with("| packing fraction after pluviation | 0.1100 ± "));
+        assert!(lines[2].contains("| +0.1000 ± "), "{}", lines[2]);
+        assert!(lines[2].contains("| +0.0000 ± "), "{}", lines[2]);
+        // Speed-ups of the pull: 12/6 = 2 and 12/3 = 4.
+        let pull = lines.iter().find(|l| l.starts_with("| pull |")).unwrap();
+        assert_eq!(*pull, "| pull | 12.00 | 6.00 | 3.00 | 2.00 | 4.00 |");
+        let row = csv_row("a", &results[0][0]);
+        assert_eq!(
+            row.split(',').count(),
+            CSV_COLUMNS.split(',').count() + 1,
+            "{row}"
+        );
+    }
 
     #[test]
     fn confidence_interval_matches_the_t_table() {

@@ -13,11 +13,11 @@ use crate::parallel::for_each_segment_mut;
 use crate::rigid::RigidBodies;
 use crate::world::{ContactStore, Particles, Staples};
 use nalgebra::{UnitQuaternion, Vector3};
+use rayon::prelude::*;
 
 /// Spheres per task of the pair search: large enough that a task's buffer amortises, small
 /// enough that 54,000 spheres make dozens of tasks.
 const REBUILD_CHUNK: usize = 1024;
-use rayon::prelude::*;
 
 /// Scratch memory of the neighbour search; holds no physical state.
 #[derive(Debug, Default)]
@@ -101,11 +101,14 @@ impl NeighborList {
         if !self.built || self.reference.len() != positions.len() {
             return true;
         }
-        if let Some(b) = bodies
-            && self.body_reference.len() == b.len()
-            && b.bounds.len() == b.len()
-        {
-            return self.bodies_moved_past(b, skin);
+        match bodies {
+            Some(b) if self.body_reference.len() == b.len() && b.bounds.len() == b.len() => {
+                return self.bodies_moved_past(b, skin);
+            }
+            Some(_) => {}
+            // Flexible steps move spheres off any rigid motion: the bodies recorded at the
+            // last build no longer measure them (a later rigid phase starts per sphere).
+            None => self.body_reference.clear(),
         }
         // A pair's distance changes by |Δx_i − Δx_j| ≤ |Δx_i − u| + |Δx_j − u| for any common
         // shift u, and only spheres of different staples pair up. So with u the bed's mean

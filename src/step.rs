@@ -37,8 +37,8 @@ pub struct Stepper {
     bond_out: Vec<BondForce>,
     pair_out: Vec<PairOut>,
     /// Per listed pair, whether it touches: apart from `pair_out` so that the gather's look at
-    /// a pair that does not touch (most of them) reads one byte, not a record from anywhere in
-    /// memory (that random read was 13 % of a rigid step).
+    /// a pair that does not touch (95 % of them in a settled bed) reads one byte, not a 72-byte
+    /// record from anywhere in memory (4–5 % of a rigid 1,000-staple step).
     pair_touching: Vec<bool>,
     bond_first: Vec<u32>,
     bond_entry: Vec<u32>,

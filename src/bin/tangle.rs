@@ -182,21 +182,23 @@ enum BenchCommand {
     /// Rigid against flexible staples over seeds: packing fraction, ⟨T⟩ after the vibration,
     /// pull strengths (⟨ln F_s⟩), with 95 % confidence intervals, and each stage's wall time.
     Models {
-        /// Pipeline whose pluviation, vibration and pull settings are used.
-        #[arg(long, default_value = "pipelines/quick.toml")]
-        pipeline: PathBuf,
-        /// Crown–leg angle, degrees.
-        #[arg(long, default_value_t = 90.0)]
-        theta: f64,
-        /// Realisation seeds.
-        #[arg(long, value_delimiter = ',', default_value = "1,2,3,4,5,6")]
-        seeds: Vec<u64>,
-        /// Vibration cycles before the pull.
-        #[arg(long, default_value_t = 2)]
-        cycles: u64,
-        /// Output folder (rigid_vs_flexible.csv and .md).
-        #[arg(long, default_value = "runs/accuracy")]
-        out: PathBuf,
+        #[command(flatten)]
+        study: StudyArgs,
+    },
+    /// One speed knob over seeds: packing fraction, ⟨T⟩ after the vibration and pull strengths
+    /// (⟨ln F_s⟩) with 95 % confidence intervals, each value against the first, and each
+    /// stage's wall time (the pipeline's own staple models and settings otherwise).
+    Seeds {
+        /// Knob to vary: the time-step fraction of each stage's critical step, the stiffness
+        /// scaling E·l²/(m·g), or the sphere spacing along the wire.
+        #[arg(long, value_enum, default_value_t = Knob::TimeStep)]
+        knob: Knob,
+        /// Knob values, the reference first (default: time step 0.125,0.25,0.5; stiffness
+        /// 1e8,3e7,1e7; spacing 0.375e-3,0.45e-3,0.55e-3).
+        #[arg(long, value_delimiter = ',')]
+        values: Vec<f64>,
+        #[command(flatten)]
+        study: StudyArgs,
     },
     /// Sweeps the time step over fractions of the critical step on a small bed, each for a long
     /// run with the engine's watch on, and prints where it stays stable and where it fails.
@@ -252,6 +254,27 @@ enum BenchCommand {
         #[arg(long)]
         skin: Option<f64>,
     },
+}
+
+/// What a study over seeds runs: `bench models` (rigid_vs_flexible.csv, .md) and `bench seeds`
+/// (seeds_<knob>.csv, .md, .png, .svg).
+#[derive(Debug, clap::Args)]
+struct StudyArgs {
+    /// Pipeline whose pluviation, vibration and pull settings are used.
+    #[arg(long, default_value = "pipelines/quick.toml")]
+    pipeline: PathBuf,
+    /// Crown–leg angle, degrees.
+    #[arg(long, default_value_t = 90.0)]
+    theta: f64,
+    /// Realisation seeds.
+    #[arg(long, value_delimiter = ',', default_value = "1,2,3,4,5,6")]
+    seeds: Vec<u64>,
+    /// Vibration cycles before the pull.
+    #[arg(long, default_value_t = 2)]
+    cycles: u64,
+    /// Output folder.
+    #[arg(long, default_value = "runs/accuracy")]
+    out: PathBuf,
 }
 
 /// A knob of the accuracy study.
@@ -812,130 +835,61 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Bench {
             which:
                 BenchCommand::Models {
-                    pipeline,
-                    theta,
-                    seeds,
-                    cycles,
-                    out,
+                    study:
+                        StudyArgs {
+                            pipeline,
+                            theta,
+                            seeds,
+                            cycles,
+                            out,
+                        },
                 },
         } => {
-            use tangle::model_study::{ChainResult, difference_ci95, label, mean_ci95, run_chain};
+            use tangle::model_study::{
+                CSV_COLUMNS, StudyConfig, csv_row, label, run_study, summary_line, summary_tables,
+            };
             let spec = tangle::pipeline::spec::PipelineSpec::load(&pipeline)
                 .map_err(|e| BadInput(e.to_string()))?;
             std::fs::create_dir_all(&out)?;
             let (fl, ri) = (StapleModel::Flexible, StapleModel::Rigid);
             // The paper's model, all rigid, and rigid until the pull (where staples bend).
-            let configs = [[fl, fl, fl], [ri, ri, ri], [ri, ri, fl]];
-            let mut csv = String::from(
-                "models,seed,packing_fraction,mean_T,peaks,mean_ln_strength,peak_force_N,wall_pluviation_s,wall_vibration_s,wall_pull_s,steps_pluviation,steps_vibration,steps_pull\n",
-            );
-            let mut results: Vec<ChainResult> = Vec::new();
-            for models in configs {
-                for &seed in &seeds {
-                    let r = run_chain(&spec, theta, seed, cycles, models)?;
-                    let name = label(&models);
-                    println!(
-                        "{name} seed {seed}: packing {:.4}, <T> {:.3}, {} peaks, <ln F> {:.3}, wall {:.1}/{:.1}/{:.1} s",
-                        r.packing_fraction,
-                        r.mean_t,
-                        r.strengths.len(),
-                        r.mean_ln_strength(),
-                        r.wall_s[0],
-                        r.wall_s[1],
-                        r.wall_s[2]
-                    );
-                    csv.push_str(&format!(
-                        "{name},{seed},{:.6},{:.6},{},{:.6},{:.6e},{:.3},{:.3},{:.3},{},{},{}\n",
-                        r.packing_fraction,
-                        r.mean_t,
-                        r.strengths.len(),
-                        r.mean_ln_strength(),
-                        r.peak_force,
-                        r.wall_s[0],
-                        r.wall_s[1],
-                        r.wall_s[2],
-                        r.steps[0],
-                        r.steps[1],
-                        r.steps[2]
-                    ));
-                    results.push(r);
-                }
-            }
+            let configs: Vec<StudyConfig> = [[fl, fl, fl], [ri, ri, ri], [ri, ri, fl]]
+                .into_iter()
+                .map(|models| StudyConfig {
+                    label: label(&models),
+                    spec: spec.clone(),
+                    models,
+                })
+                .collect();
+            let mut csv = format!("models,{CSV_COLUMNS}");
+            let results = run_study(&configs, theta, &seeds, cycles, |c, r| {
+                println!("{}", summary_line(&c.label, r));
+                csv.push_str(&csv_row(&c.label, r));
+            })?;
             std::fs::write(out.join("rigid_vs_flexible.csv"), &csv)?;
-            let of = |m: [StapleModel; 3], f: &dyn Fn(&ChainResult) -> f64| -> Vec<f64> {
-                results.iter().filter(|r| r.models == m).map(f).collect()
-            };
-            let names: Vec<String> = configs.iter().map(label).collect();
-            let mut md = format!(
+            let names: Vec<String> = configs.iter().map(|c| c.label.clone()).collect();
+            let md = format!(
                 "# Rigid against flexible staples\n\n`tangle bench models --pipeline {} --theta {theta} --seeds {} --cycles {cycles}`: \
                  staple models of pluviation-vibration-pull as named, {} seeds each; mean ± 95 % confidence half-width over seeds \
-                 (Student's t; differences from {} by Welch).\n\n\
-                 | observable | {} | {} | {} | {} − {} | {} − {} |\n|---|---|---|---|---|---|\n",
+                 (Student's t; differences from {} by Welch).\n\n{}",
                 pipeline.display(),
-                seeds
-                    .iter()
-                    .map(|s| s.to_string())
-                    .collect::<Vec<_>>()
-                    .join(","),
+                join_seeds(&seeds),
                 seeds.len(),
                 names[0],
-                names[0],
-                names[1],
-                names[2],
-                names[1],
-                names[0],
-                names[2],
-                names[0]
+                summary_tables(&names, &results)
             );
-            type Getter = Box<dyn Fn(&ChainResult) -> f64>;
-            let rows: Vec<(&str, Getter)> = vec![
-                (
-                    "packing fraction after pluviation",
-                    Box::new(|r| r.packing_fraction),
-                ),
-                ("⟨T⟩ after the vibration", Box::new(|r| r.mean_t)),
-                (
-                    "⟨ln F_s⟩ of the pull (F in N)",
-                    Box::new(|r| r.mean_ln_strength()),
-                ),
-                ("largest pull force (mN)", Box::new(|r| 1e3 * r.peak_force)),
-                ("peaks per pull", Box::new(|r| r.strengths.len() as f64)),
-            ];
-            for (name, get) in &rows {
-                let v: Vec<Vec<f64>> = configs.iter().map(|c| of(*c, get.as_ref())).collect();
-                md.push_str(&format!("| {name} |"));
-                for x in &v {
-                    let (m, h) = mean_ci95(x);
-                    md.push_str(&format!(" {m:.4} ± {h:.4} |"));
-                }
-                for x in &v[1..] {
-                    let (d, h) = difference_ci95(x, &v[0]);
-                    md.push_str(&format!(" {d:+.4} ± {h:.4} |"));
-                }
-                md.push('\n');
-            }
-            md.push_str(&format!(
-                "\n| stage | {} wall s | {} wall s | {} wall s | speed-up {} | speed-up {} |\n|---|---|---|---|---|---|\n",
-                names[0], names[1], names[2], names[1], names[2]
-            ));
-            for (k, stage) in ["pluviation", "vibration", "pull"].iter().enumerate() {
-                let m: Vec<f64> = configs
-                    .iter()
-                    .map(|c| mean_ci95(&of(*c, &|r| r.wall_s[k])).0)
-                    .collect();
-                md.push_str(&format!(
-                    "| {stage} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} |\n",
-                    m[0],
-                    m[1],
-                    m[2],
-                    m[0] / m[1],
-                    m[0] / m[2]
-                ));
-            }
             std::fs::write(out.join("rigid_vs_flexible.md"), &md)?;
             println!("{md}");
             println!("wrote {}/rigid_vs_flexible.csv and .md", out.display());
         }
+        Command::Bench {
+            which:
+                BenchCommand::Seeds {
+                    knob,
+                    values,
+                    study,
+                },
+        } => seed_study(knob, &values, &study)?,
         Command::Bench {
             which: BenchCommand::Entanglement { staples, seed },
         } => {
@@ -1010,6 +964,126 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             println!("sphere-steps/s: {:.4e}", r.sphere_steps_per_second());
         }
     }
+    Ok(())
+}
+
+/// Seeds written as the command line takes them.
+fn join_seeds(seeds: &[u64]) -> String {
+    seeds
+        .iter()
+        .map(|s| s.to_string())
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
+/// `tangle bench seeds`: one knob's values over seeds (see [`tangle::model_study`]), as CSV,
+/// markdown tables and a plot of each value's ⟨ln F_s⟩ shift against its wall time.
+fn seed_study(knob: Knob, values: &[f64], study: &StudyArgs) -> anyhow::Result<()> {
+    let StudyArgs {
+        pipeline,
+        theta,
+        seeds,
+        cycles,
+        out,
+    } = study;
+    let (theta, cycles) = (*theta, *cycles);
+    let spec = tangle::pipeline::spec::PipelineSpec::load(pipeline)
+        .map_err(|e| BadInput(e.to_string()))?;
+    use tangle::model_study::{
+        CSV_COLUMNS, StudyConfig, csv_row, difference_ci95, run_study, summary_line, summary_tables,
+    };
+    let (name, flag, defaults): (&str, &str, &[f64]) = match knob {
+        Knob::TimeStep => ("time_step", "time-step", &[0.125, 0.25, 0.5]),
+        Knob::Stiffness => ("stiffness", "stiffness", &[1e8, 3e7, 1e7]),
+        Knob::Spacing => ("spacing", "spacing", &[0.375e-3, 0.45e-3, 0.55e-3]),
+    };
+    let values = if values.is_empty() { defaults } else { values };
+    if values.len() < 2 {
+        return Err(
+            BadInput("--values needs a reference and at least one other value".into()).into(),
+        );
+    }
+    let configs: Vec<StudyConfig> = values
+        .iter()
+        .map(|&v| {
+            let mut spec = spec.clone();
+            match knob {
+                Knob::TimeStep => spec.model.time_step_fraction = v,
+                Knob::Stiffness => spec.model.stiffness_ratio = v,
+                Knob::Spacing => spec.pluviation.staple.spacing = v,
+            }
+            let models = [
+                spec.pluviation.staple_model,
+                spec.vibration.staple_model,
+                spec.pull.staple_model,
+            ];
+            StudyConfig {
+                label: format!("{name}={v}"),
+                spec,
+                models,
+            }
+        })
+        .collect();
+    std::fs::create_dir_all(out)?;
+    let mut csv = format!("{name},{CSV_COLUMNS}");
+    let results = run_study(&configs, theta, seeds, cycles, |c, r| {
+        println!("{}", summary_line(&c.label, r));
+        csv.push_str(&csv_row(&c.label[name.len() + 1..], r));
+    })?;
+    let stem = out.join(format!("seeds_{name}"));
+    std::fs::write(stem.with_extension("csv"), &csv)?;
+    let labels: Vec<String> = configs.iter().map(|c| c.label.clone()).collect();
+    let md = format!(
+        "# {name} over seeds\n\n`tangle bench seeds --knob {flag} --values {} --pipeline {} --theta {theta} --seeds {} --cycles {cycles}`: \
+         staple models of pluviation-vibration-pull {}, {} seeds per value; mean ± 95 % confidence half-width over seeds \
+         (Student's t; differences from {} by Welch).\n\n{}",
+        values
+            .iter()
+            .map(|v| v.to_string())
+            .collect::<Vec<_>>()
+            .join(","),
+        pipeline.display(),
+        join_seeds(seeds),
+        tangle::model_study::label(&configs[0].models),
+        seeds.len(),
+        labels[0],
+        summary_tables(&labels, &results)
+    );
+    std::fs::write(stem.with_extension("md"), &md)?;
+    println!("{md}");
+    // ⟨ln F_s⟩ shift of each value from the reference against its mean wall time per chain.
+    let ln_f = |c: &Vec<tangle::model_study::ChainResult>| -> Vec<f64> {
+        c.iter().map(|r| r.mean_ln_strength()).collect()
+    };
+    let wall = |c: &Vec<tangle::model_study::ChainResult>| -> f64 {
+        c.iter().map(|r| r.wall_s.iter().sum::<f64>()).sum::<f64>() / c.len() as f64
+    };
+    let (mut points, mut error) = (Vec::new(), Vec::new());
+    for c in &results {
+        let (d, h) = difference_ci95(&ln_f(c), &ln_f(&results[0]));
+        points.push((wall(c), d));
+        error.push(if h.is_finite() { h } else { 0.0 });
+    }
+    let plot = tangle::analysis::figures::Plot {
+        title: format!("{name} over seeds: strength shift against wall time"),
+        x_label: "wall time per chain (s)".into(),
+        y_label: format!("⟨ln F_s⟩ − ⟨ln F_s⟩ at {}", labels[0]),
+        curves: vec![tangle::analysis::figures::Curve {
+            label: format!(
+                "{name} = {} (95 % CI over seeds)",
+                values
+                    .iter()
+                    .map(|v| v.to_string())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+            points,
+            markers: true,
+            error: Some(error),
+        }],
+    };
+    tangle::analysis::figures::save(&plot, &stem)?;
+    println!("wrote {}.csv, .md, .png and .svg", stem.display());
     Ok(())
 }
 

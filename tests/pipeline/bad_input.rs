@@ -133,3 +133,15 @@ fn a_bench_skin_given_in_diameters_instead_of_metres_exits_2_before_any_work() {
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
+
+#[test]
+fn a_seed_study_without_a_value_to_compare_exits_2_before_any_work() {
+    let o = tangle()
+        .args(["bench", "seeds", "--knob", "stiffness", "--values", "1e8"])
+        .args(["--pipeline", input("good/tiny.toml").to_str().unwrap()])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("--values"), "{err}");
+}
