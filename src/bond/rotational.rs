@@ -120,6 +120,17 @@ pub struct BondForce {
     pub strain: f64,
 }
 
+/// Below this tan(θ/2) the rotation vector comes from [`atan_over_x`]'s series (a bond's
+/// relative rotation is far smaller, so the step never calls atan2, 10 % of a flexible step).
+const SERIES_TAN_HALF_ANGLE: f64 = 0.05;
+
+/// atan(x)/x for |x| ≤ [`SERIES_TAN_HALF_ANGLE`], from its Taylor series in x² = `x2`: the
+/// first omitted term, x¹²/13, is below 2e-17, under half an ulp of the result.
+fn atan_over_x(x2: f64) -> f64 {
+    const C: [f64; 6] = [1.0, -1.0 / 3.0, 1.0 / 5.0, -1.0 / 7.0, 1.0 / 9.0, -1.0 / 11.0];
+    C.iter().rev().fold(0.0, |acc, c| acc * x2 + c)
+}
+
 /// Rotation vector (axis·angle, angle in [0, π]) of a unit quaternion.
 fn rotation_vector(q: &UnitQuaternion<f64>) -> Vector3<f64> {
     // Choose the hemisphere with w ≥ 0 so the angle is the short way round.
@@ -128,11 +139,13 @@ fn rotation_vector(q: &UnitQuaternion<f64>) -> Vector3<f64> {
     } else {
         (q.w, q.imag())
     };
-    let s = v.norm();
-    if s < 1e-12 {
-        // sin(θ/2) ≈ θ/2: the vector part is half the rotation vector.
-        return 2.0 * v;
+    // θ = 2·atan(s/w) with s = |v|, so θ/s = 2·atan(x)/(x·w), x = s/w.
+    let s2 = v.norm_squared();
+    let limit = SERIES_TAN_HALF_ANGLE * w;
+    if s2 < limit * limit {
+        return v * (2.0 * atan_over_x(s2 / (w * w)) / w);
     }
+    let s = s2.sqrt();
     let angle = 2.0 * s.atan2(w);
     v * (angle / s)
 }
@@ -250,6 +263,28 @@ impl Bond {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_small_angle_series_agrees_with_atan2() {
+        // Angles from 1e-9 rad to past the series' limit, about assorted axes.
+        let mut worst = 0.0f64;
+        for k in 0..4000 {
+            let angle = 1e-9 * 10f64.powf(k as f64 * 8.2 / 4000.0);
+            let axis = Vector3::new((k as f64).sin(), (1.7 * k as f64).cos(), 0.3).normalize();
+            let q = UnitQuaternion::from_scaled_axis(axis * angle);
+            let (w, v) = (q.w, q.imag());
+            let s = v.norm();
+            let exact = v * (2.0 * s.atan2(w) / s);
+            let series = rotation_vector(&q);
+            worst = worst.max((series - exact).norm() / exact.norm());
+            // And the other hemisphere gives the same rotation vector.
+            let flipped = UnitQuaternion::new_unchecked(-q.into_inner());
+            assert_eq!(rotation_vector(&flipped), series);
+        }
+        println!("largest relative difference from atan2: {worst:.2e}");
+        // A few ulps: each way rounds several operations (the atan2 way a division too).
+        assert!(worst < 1e-15, "{worst:e}");
+    }
 
     fn pair() -> (Bond, BondKinematics) {
         let kin = BondKinematics {

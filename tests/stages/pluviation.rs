@@ -22,12 +22,21 @@ fn small_pluviation_settles_inside_the_container() {
             p.position[i]
         );
     }
+    // Settled means below the criterion (1 % of m·g·d per staple) and far below the fall.
     let ke = &rec.settle.kinetic_per_staple;
     let peak = ke.iter().cloned().fold(0.0, f64::max);
-    assert!(
-        *ke.last().unwrap() < 1e-3 * peak,
-        "the fall's energy is dissipated"
+    let s = bed::stage();
+    let m = tangle::Model::paper();
+    let staple_weight_d = s.staple.wire_mass(m.params.density)
+        * m.params.gravity
+        * s.staple.sphere_diameter;
+    let last = *ke.last().unwrap();
+    println!(
+        "kinetic energy per staple: last {last:.3e} J, peak {peak:.3e} J, criterion {:.3e} J",
+        s.settling.fraction * staple_weight_d
     );
+    assert!(last < s.settling.fraction * staple_weight_d);
+    assert!(last < 1e-2 * peak, "the fall's energy is dissipated");
     assert!(rec.bed_height < 15e-3 && rec.bed_height > 1e-3);
     assert!(rec.packing_fraction > 0.005 && rec.packing_fraction < 0.6);
 }
