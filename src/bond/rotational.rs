@@ -127,7 +127,14 @@ const SERIES_TAN_HALF_ANGLE: f64 = 0.05;
 /// atan(x)/x for |x| ≤ [`SERIES_TAN_HALF_ANGLE`], from its Taylor series in x² = `x2`: the
 /// first omitted term, x¹²/13, is below 2e-17, under half an ulp of the result.
 fn atan_over_x(x2: f64) -> f64 {
-    const C: [f64; 6] = [1.0, -1.0 / 3.0, 1.0 / 5.0, -1.0 / 7.0, 1.0 / 9.0, -1.0 / 11.0];
+    const C: [f64; 6] = [
+        1.0,
+        -1.0 / 3.0,
+        1.0 / 5.0,
+        -1.0 / 7.0,
+        1.0 / 9.0,
+        -1.0 / 11.0,
+    ];
     C.iter().rev().fold(0.0, |acc, c| acc * x2 + c)
 }
 

@@ -99,8 +99,8 @@ fn truncated_or_foreign_state_files_exit_2_and_destroy_nothing() {
 #[test]
 fn a_bench_skin_given_in_diameters_instead_of_metres_exits_2_before_any_work() {
     // 0.5 m would list every sphere pair of the bed and exhaust the memory.
-    let o = tangle()
-        .args([
+    let speed = |skin: &str| {
+        let args = [
             "bench",
             "speed",
             "--staples",
@@ -108,29 +108,18 @@ fn a_bench_skin_given_in_diameters_instead_of_metres_exits_2_before_any_work() {
             "--steps",
             "1",
             "--skin",
-            "0.5",
-        ])
-        .output()
-        .unwrap();
+            skin,
+        ];
+        tangle().args(args).output().unwrap()
+    };
+    let o = speed("0.5");
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(
         err.contains("--skin 0.5 m") && err.contains("metres"),
         "{err}"
     );
-    let o = tangle()
-        .args([
-            "bench",
-            "speed",
-            "--staples",
-            "2",
-            "--steps",
-            "1",
-            "--skin",
-            "2.25e-4",
-        ])
-        .output()
-        .unwrap();
+    let o = speed("2.25e-4");
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 

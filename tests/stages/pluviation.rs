@@ -27,9 +27,8 @@ fn small_pluviation_settles_inside_the_container() {
     let peak = ke.iter().cloned().fold(0.0, f64::max);
     let s = bed::stage();
     let m = tangle::Model::paper();
-    let staple_weight_d = s.staple.wire_mass(m.params.density)
-        * m.params.gravity
-        * s.staple.sphere_diameter;
+    let staple_weight_d =
+        s.staple.wire_mass(m.params.density) * m.params.gravity * s.staple.sphere_diameter;
     let last = *ke.last().unwrap();
     println!(
         "kinetic energy per staple: last {last:.3e} J, peak {peak:.3e} J, criterion {:.3e} J",
