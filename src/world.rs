@@ -49,7 +49,10 @@ impl Particles {
     }
 
     /// Kinematics of a bond's two spheres.
-    #[inline]
+    // Always inlined so the bond kernel reads these from registers: called out of line, they
+    // went to the stack as 8-byte stores and came back as 16-byte loads, which the processor
+    // cannot forward from the stores (that reload was 12 % of a bond's time).
+    #[inline(always)]
     pub fn bond_kinematics(&self, i: usize, j: usize) -> BondKinematics {
         BondKinematics {
             x_i: self.position[i],

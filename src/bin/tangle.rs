@@ -976,6 +976,17 @@ fn join_seeds(seeds: &[u64]) -> String {
         .join(",")
 }
 
+/// `v` as the shorter of its plain and exponent forms, both exact (1e8, not 100000000; 0.125,
+/// not 1.25e-1).
+fn short_number(v: f64) -> String {
+    let (plain, exponent) = (v.to_string(), format!("{v:e}"));
+    if exponent.len() < plain.len() {
+        exponent
+    } else {
+        plain
+    }
+}
+
 /// `tangle bench seeds`: one knob's values over seeds (see [`tangle::model_study`]), as CSV,
 /// markdown tables and a plot of each value's ⟨ln F_s⟩ shift against its wall time.
 fn seed_study(knob: Knob, values: &[f64], study: &StudyArgs) -> anyhow::Result<()> {
@@ -1018,7 +1029,7 @@ fn seed_study(knob: Knob, values: &[f64], study: &StudyArgs) -> anyhow::Result<(
                 spec.pull.staple_model,
             ];
             StudyConfig {
-                label: format!("{name}={v}"),
+                label: format!("{name}={}", short_number(v)),
                 spec,
                 models,
             }
@@ -1039,7 +1050,7 @@ fn seed_study(knob: Knob, values: &[f64], study: &StudyArgs) -> anyhow::Result<(
          (Student's t; differences from {} by Welch).\n\n{}",
         values
             .iter()
-            .map(|v| v.to_string())
+            .map(|&v| short_number(v))
             .collect::<Vec<_>>()
             .join(","),
         pipeline.display(),
@@ -1073,7 +1084,7 @@ fn seed_study(knob: Knob, values: &[f64], study: &StudyArgs) -> anyhow::Result<(
                 "{name} = {} (95 % CI over seeds)",
                 values
                     .iter()
-                    .map(|v| v.to_string())
+                    .map(|&v| short_number(v))
                     .collect::<Vec<_>>()
                     .join(", ")
             ),
@@ -1152,4 +1163,24 @@ fn knob_study(knob: Knob, values: &[f64], reference: f64, out: &Path) -> anyhow:
     tangle::analysis::figures::save(&plot, &out.join(format!("accuracy_{name}")))?;
     println!("wrote {}/accuracy_{name}.csv, .png and .svg", out.display());
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::short_number;
+
+    #[test]
+    fn knob_values_print_short_and_parse_back_exactly() {
+        for (v, text) in [
+            (1e8, "1e8"),
+            (3e7, "3e7"),
+            (0.125, "0.125"),
+            (0.000375, "3.75e-4"),
+            (0.00045, "4.5e-4"),
+            (0.5, "0.5"),
+        ] {
+            assert_eq!(short_number(v), text);
+            assert_eq!(text.parse::<f64>().unwrap(), v);
+        }
+    }
 }

@@ -127,15 +127,14 @@ const SERIES_TAN_HALF_ANGLE: f64 = 0.05;
 /// atan(x)/x for |x| ≤ [`SERIES_TAN_HALF_ANGLE`], from its Taylor series in x² = `x2`: the
 /// first omitted term, x¹²/13, is below 2e-17, under half an ulp of the result.
 fn atan_over_x(x2: f64) -> f64 {
-    const C: [f64; 6] = [
-        1.0,
-        -1.0 / 3.0,
-        1.0 / 5.0,
-        -1.0 / 7.0,
-        1.0 / 9.0,
-        -1.0 / 11.0,
-    ];
-    C.iter().rev().fold(0.0, |acc, c| acc * x2 + c)
+    // Estrin's scheme: three independent pairs joined by x⁴ and x⁸, a dependency chain of four
+    // operations where Horner's rule has twelve.
+    let x4 = x2 * x2;
+    let x8 = x4 * x4;
+    let low = 1.0 - x2 * (1.0 / 3.0);
+    let mid = 1.0 / 5.0 - x2 * (1.0 / 7.0);
+    let high = 1.0 / 9.0 - x2 * (1.0 / 11.0);
+    low + x4 * mid + x8 * high
 }
 
 /// Rotation vector (axis·angle, angle in [0, π]) of a unit quaternion.
@@ -150,7 +149,8 @@ fn rotation_vector(q: &UnitQuaternion<f64>) -> Vector3<f64> {
     let s2 = v.norm_squared();
     let limit = SERIES_TAN_HALF_ANGLE * w;
     if s2 < limit * limit {
-        return v * (2.0 * atan_over_x(s2 / (w * w)) / w);
+        let inv_w = 1.0 / w;
+        return v * (2.0 * atan_over_x(s2 * (inv_w * inv_w)) * inv_w);
     }
     let s = s2.sqrt();
     let angle = 2.0 * s.atan2(w);
@@ -182,6 +182,7 @@ impl Bond {
 
     /// The deformation measures (r, L, ā, |a_i + a_j|, a_i, a_j, s, φ).
     #[allow(clippy::type_complexity)]
+    #[inline(always)]
     fn deformation(
         &self,
         kin: &BondKinematics,
@@ -201,7 +202,8 @@ impl Bond {
         let a_j = kin.q_j.transform_vector(&self.rest_dir_j);
         let sum = a_i + a_j;
         let sum_len = sum.norm();
-        let a_bar = sum / sum_len;
+        // One division and three products, not three divisions.
+        let a_bar = sum * (1.0 / sum_len);
         let s = r - r.dot(&a_bar) * a_bar;
         let dev = kin.q_j * self.rest_relative.inverse() * kin.q_i.inverse();
         let phi = rotation_vector(&dev);
@@ -209,12 +211,12 @@ impl Bond {
     }
 
     /// Forces and torques on both spheres.
-    #[inline]
+    #[inline(always)]
     pub fn force(&self, kin: &BondKinematics) -> BondForce {
         let (r, len, a_bar, sum_len, a_i, a_j, s, phi) = self.deformation(kin);
         let k = &self.stiffness;
         let c = &self.damping;
-        let n = r / len;
+        let n = r * (1.0 / len);
 
         // Axial spring and dashpot.
         let v_rel = kin.v_j - kin.v_i;
