@@ -51,7 +51,7 @@ impl Particles {
     /// Kinematics of a bond's two spheres.
     // Always inlined so the bond kernel reads these from registers: called out of line, they
     // went to the stack as 8-byte stores and came back as 16-byte loads, which the processor
-    // cannot forward from the stores (that reload was 12 % of a bond's time).
+    // cannot forward from the stores (that reload held 12 % of the bond deformation's profile).
     #[inline(always)]
     pub fn bond_kinematics(&self, i: usize, j: usize) -> BondKinematics {
         BondKinematics {
