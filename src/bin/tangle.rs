@@ -1014,9 +1014,11 @@ fn seed_study(knob: Knob, values: &[f64], study: &StudyArgs) -> anyhow::Result<(
             BadInput("--values needs a reference and at least one other value".into()).into(),
         );
     }
+    let shown: Vec<String> = values.iter().map(|&v| short_number(v)).collect();
     let configs: Vec<StudyConfig> = values
         .iter()
-        .map(|&v| {
+        .zip(&shown)
+        .map(|(&v, shown)| {
             let mut spec = spec.clone();
             match knob {
                 Knob::TimeStep => spec.model.time_step_fraction = v,
@@ -1029,7 +1031,7 @@ fn seed_study(knob: Knob, values: &[f64], study: &StudyArgs) -> anyhow::Result<(
                 spec.pull.staple_model,
             ];
             StudyConfig {
-                label: format!("{name}={}", short_number(v)),
+                label: format!("{name}={shown}"),
                 spec,
                 models,
             }
@@ -1048,11 +1050,7 @@ fn seed_study(knob: Knob, values: &[f64], study: &StudyArgs) -> anyhow::Result<(
         "# {name} over seeds\n\n`tangle bench seeds --knob {flag} --values {} --pipeline {} --theta {theta} --seeds {} --cycles {cycles}`: \
          staple models of pluviation-vibration-pull {}, {} seeds per value; mean ± 95 % confidence half-width over seeds \
          (Student's t; differences from {} by Welch).\n\n{}",
-        values
-            .iter()
-            .map(|&v| short_number(v))
-            .collect::<Vec<_>>()
-            .join(","),
+        shown.join(","),
         pipeline.display(),
         join_seeds(seeds),
         tangle::model_study::label(&configs[0].models),
@@ -1080,14 +1078,7 @@ fn seed_study(knob: Knob, values: &[f64], study: &StudyArgs) -> anyhow::Result<(
         x_label: "wall time per chain (s)".into(),
         y_label: format!("⟨ln F_s⟩ − ⟨ln F_s⟩ at {}", labels[0]),
         curves: vec![tangle::analysis::figures::Curve {
-            label: format!(
-                "{name} = {} (95 % CI over seeds)",
-                values
-                    .iter()
-                    .map(|&v| short_number(v))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ),
+            label: format!("{name} = {} (95 % CI over seeds)", shown.join(", ")),
             points,
             markers: true,
             error: Some(error),
