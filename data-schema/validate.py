@@ -67,8 +67,13 @@ def check(path):
             if group not in f:
                 errors.append(f"stage {stage}: missing series group {group}")
                 continue
+            # The entanglement record is all or nothing: vibration states stored before it
+            # existed lack it (their job hash did not change), later ones carry every column.
+            tracked = any(n.startswith("entanglement_") for n in f[group])
             for col, units in SCHEMA["series"][group].items():
                 key = f"{group}/{col}"
+                if col.startswith("entanglement_") and not tracked:
+                    continue
                 if key not in f:
                     errors.append(f"missing series {key}")
                 elif f[key].ndim != 1 or f[key].dtype != np.float64 or f[key].attrs.get("units") != units:

@@ -66,6 +66,10 @@ pub struct Stepper {
     /// Rigid staples: the last step placed the spheres' centres but not yet their final
     /// velocities and orientations.
     spheres_behind: bool,
+    /// Per boundary, Σ force·dt over the steps since [`Stepper::take_mean_boundary_force`].
+    boundary_impulse: Vec<Vector3<f64>>,
+    /// Duration those steps cover, s.
+    impulse_time: f64,
     /// The self-check run every `watch.every` steps and at the end of each [`Stepper::run`].
     pub watch: Watch,
     failure: Option<Failure>,
@@ -173,18 +177,53 @@ impl Stepper {
             if sync {
                 self.sync_rigid_spheres(world);
             }
-            return;
-        }
-        if !world.forces_current {
+        } else {
+            if !world.forces_current {
+                self.compute_forces(world);
+            }
+            let dt = world.dt;
+            half_kick(world, 0.5 * dt);
+            drift(world, dt);
+            world.time += dt;
+            world.step += 1;
             self.compute_forces(world);
+            half_kick(world, 0.5 * dt);
         }
-        let dt = world.dt;
-        half_kick(world, 0.5 * dt);
-        drift(world, dt);
-        world.time += dt;
-        world.step += 1;
-        self.compute_forces(world);
-        half_kick(world, 0.5 * dt);
+        self.add_boundary_impulse(world);
+    }
+
+    /// Adds this step's boundary reactions × dt to the running impulse (the force at the end
+    /// of each step stands for the whole step).
+    fn add_boundary_impulse(&mut self, world: &World) {
+        let forces = &world.boundary_force;
+        if self.boundary_impulse.len() != forces.len() {
+            self.boundary_impulse = vec![Vector3::zeros(); forces.len()];
+            self.impulse_time = 0.0;
+        }
+        for (acc, f) in self.boundary_impulse.iter_mut().zip(forces) {
+            *acc += f * world.dt;
+        }
+        self.impulse_time += world.dt;
+    }
+
+    /// Each boundary's mean reaction force since the last call (the time-integral of its force
+    /// over the steps taken, divided by their duration), N; `None` if no step was taken. The
+    /// pull records these, not the force of one instant, so its samples do not alias the
+    /// contact rattle.
+    pub fn take_mean_boundary_force(&mut self) -> Option<Vec<Vector3<f64>>> {
+        if self.impulse_time <= 0.0 {
+            return None;
+        }
+        let mean = self
+            .boundary_impulse
+            .iter()
+            .map(|j| j / self.impulse_time)
+            .collect();
+        self.boundary_impulse
+            .iter_mut()
+            .for_each(|j| *j = Vector3::zeros());
+        self.impulse_time = 0.0;
+        Some(mean)
     }
 
     /// One velocity Verlet step of rigid staples: the bodies are kicked and drifted, and their

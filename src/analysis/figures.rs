@@ -8,7 +8,7 @@ use std::path::Path;
 use std::sync::OnceLock;
 
 /// One curve of a plot.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Default)]
 pub struct Curve {
     /// Legend text.
     pub label: String,
@@ -18,7 +18,15 @@ pub struct Curve {
     pub markers: bool,
     /// Optional ± error bar half-widths, one per point.
     pub error: Option<Vec<f64>>,
+    /// Palette index ([`BLUE`], [`RED`], …); `None`: the curve's position in the plot.
+    pub color: Option<usize>,
 }
+
+/// Palette index of the paper's θ = 90° colour.
+pub const BLUE: usize = 0;
+
+/// Palette index of the paper's θ = 20° colour.
+pub const RED: usize = 1;
 
 /// A plot: title, axis titles with units, curves.
 #[derive(Debug, Clone)]
@@ -31,6 +39,8 @@ pub struct Plot {
     pub y_label: String,
     /// Curves.
     pub curves: Vec<Curve>,
+    /// Fixed y range (e.g. [0, 1] for a CDF); `None`: fitted to the data.
+    pub y_range: Option<(f64, f64)>,
 }
 
 fn register_font() {
@@ -82,7 +92,10 @@ fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, plot: &Plot) -> Result
         })
     }));
     // Headroom for the legend in the upper left, a row per curve, so it hides no point.
-    let y1 = y1 + 0.08 * (plot.curves.len() as f64 + 1.0) * (y1 - y0);
+    let (y0, y1) = match plot.y_range {
+        Some(r) => r,
+        None => (y0, y1 + 0.08 * (plot.curves.len() as f64 + 1.0) * (y1 - y0)),
+    };
     let (top, body) = root.split_vertically(30);
     top.draw(&Text::new(
         plot.y_label.clone(),
@@ -105,7 +118,7 @@ fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, plot: &Plot) -> Result
         .draw()
         .map_err(e)?;
     for (k, c) in plot.curves.iter().enumerate() {
-        let color = COLORS[k % COLORS.len()];
+        let color = COLORS[c.color.unwrap_or(k) % COLORS.len()];
         if let Some(err) = &c.error {
             chart
                 .draw_series(c.points.iter().zip(err).map(|(&(x, y), &d)| {
@@ -169,8 +182,9 @@ mod tests {
                 label: "a".into(),
                 points: vec![(0.0, 0.0), (1.0, 2.0)],
                 markers: false,
-                error: None,
+                ..Curve::default()
             }],
+            y_range: None,
         };
         save(&plot, &dir.join("t")).unwrap();
         let png = std::fs::read(dir.join("t.png")).unwrap();

@@ -1,6 +1,7 @@
 //! Analysis of stored states and force curves (paper sections II–III): strength statistics,
 //! entanglement from nets, entanglement rates and force chains.
 
+pub mod commands;
 pub mod entanglement;
 pub mod figures;
 pub mod fits;
@@ -8,3 +9,4 @@ pub mod force_chains;
 pub mod peaks;
 pub mod rates;
 pub mod report;
+pub mod tracking;

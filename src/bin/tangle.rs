@@ -3,6 +3,7 @@
 use clap::{Parser, Subcommand};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+use tangle::analysis::entanglement::NetKind;
 use tangle::bench::{BenchScene, bench_world, time_steps};
 use tangle::output::{write_series_csv, write_state_csv};
 use tangle::rigid::StapleModel;
@@ -98,6 +99,38 @@ enum Command {
         /// The run folder (e.g. runs/quick).
         dir: PathBuf,
         /// Count one-way engagement (j crosses i's nets) instead of the paper's reciprocal one.
+        #[arg(long)]
+        one_way: bool,
+        /// Nets of the `mean_T` column and the figures (both are tabled in summary.md).
+        #[arg(long, value_enum, default_value_t = NetKind::HalfU)]
+        nets: NetKind,
+        /// Absolute floor of a strength value, in staple weights m·g.
+        #[arg(long, default_value_t = tangle::analysis::peaks::FLOOR_STAPLE_WEIGHTS)]
+        floor_weights: f64,
+    },
+    /// Force peaks of one curve (CSV with `extension_ratio,force_N`): a line per peak, then
+    /// `peaks: K`.
+    Peaks {
+        /// The curve (e.g. runs/small/pull.csv).
+        curve: PathBuf,
+        /// Relative drop that confirms a peak, and relative rise that re-arms one.
+        #[arg(long, default_value_t = tangle::analysis::peaks::DEFAULT_DROP)]
+        drop: f64,
+        /// Floor as a fraction of the curve's largest force.
+        #[arg(long, default_value_t = tangle::analysis::peaks::DEFAULT_FLOOR_FRACTION)]
+        floor_fraction: f64,
+        /// Absolute floor, N.
+        #[arg(long, default_value_t = 0.0)]
+        floor_n: f64,
+    },
+    /// Mean entanglement ⟨T⟩ of one stored state; prints `mean T: X` last.
+    Entangle {
+        /// The state (HDF5).
+        state: PathBuf,
+        /// Which nets count.
+        #[arg(long, value_enum, default_value_t = NetKind::HalfU)]
+        nets: NetKind,
+        /// Count one-way engagement instead of the paper's reciprocal one.
         #[arg(long)]
         one_way: bool,
     },
@@ -343,9 +376,12 @@ fn stop_on_signals() -> anyhow::Result<()> {
 
 /// Analysis, then the viewer files: XDMF sidecars beside every state, and PNG snapshots in
 /// `<dir>/analysis/figures/snapshots/` when a Python with vtk is at hand. Returns summary.md.
-fn analyze_and_view(dir: &Path, reciprocal: bool) -> anyhow::Result<PathBuf> {
-    let summary = tangle::analysis::report::analyze_with(dir, reciprocal)?;
-    let sidecars = tangle::view::write_run_views(dir, reciprocal)?;
+fn analyze_and_view(
+    dir: &Path,
+    options: &tangle::analysis::report::AnalysisOptions,
+) -> anyhow::Result<PathBuf> {
+    let summary = tangle::analysis::report::analyze_options(dir, options)?;
+    let sidecars = tangle::view::write_run_views(dir, options.reciprocal)?;
     println!("views: {} XDMF sidecars beside the states", sidecars.len());
     render_snapshots(dir);
     Ok(summary)
@@ -519,6 +555,7 @@ fn run_scene(file: &Path, out: Option<PathBuf>) -> anyhow::Result<()> {
             ("force_left_N", &rec.force_left),
             ("force_right_N", &rec.force_right),
             ("force_N", &rec.force),
+            ("force_instant_N", &rec.force_instant),
         ],
     )?;
     let fmax = rec.force.iter().cloned().fold(0.0, f64::max);
@@ -572,7 +609,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                             out.display()
                         );
                     }
-                    let summary = analyze_and_view(&out, true)?;
+                    let summary = analyze_and_view(&out, &Default::default())?;
                     println!("analysis: {}", summary.display());
                 }
                 Err(tangle::pipeline::RunError::BadInput(m)) => return Err(BadInput(m).into()),
@@ -697,11 +734,52 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 println!("{}", f.display());
             }
         }
-        Command::Analyze { dir, one_way } => {
+        Command::Peaks {
+            curve,
+            drop,
+            floor_fraction,
+            floor_n,
+        } => {
+            let rule = tangle::analysis::peaks::PeakRule {
+                drop,
+                floor_fraction,
+                floor_force: floor_n,
+            };
+            let report = tangle::analysis::commands::peaks_report(&curve, &rule)
+                .map_err(|e| BadInput(e.to_string()))?;
+            print!("{report}");
+        }
+        Command::Entangle {
+            state,
+            nets,
+            one_way,
+        } => {
+            let report = tangle::analysis::commands::entangle_report(&state, nets, !one_way)
+                .map_err(|e| BadInput(e.to_string()))?;
+            print!("{report}");
+        }
+        Command::Analyze {
+            dir,
+            one_way,
+            nets,
+            floor_weights,
+        } => {
             if !dir.is_dir() {
                 return Err(BadInput(format!("{}: no such run folder", dir.display())).into());
             }
-            let summary = analyze_and_view(&dir, !one_way)?;
+            if !(floor_weights.is_finite() && floor_weights >= 0.0) {
+                return Err(BadInput(format!(
+                    "--floor-weights = {floor_weights} must be a number >= 0"
+                ))
+                .into());
+            }
+            let options = tangle::analysis::report::AnalysisOptions {
+                reciprocal: !one_way,
+                nets,
+                floor_weights,
+                ..Default::default()
+            };
+            let summary = analyze_and_view(&dir, &options)?;
             println!("{}", std::fs::read_to_string(&summary)?);
             println!("analysis: {}", summary.display());
         }
@@ -817,6 +895,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     points,
                     markers: true,
                     error: None,
+                    color: None,
                 });
             }
             std::fs::write(out.join("accuracy_time_step.csv"), csv)?;
@@ -825,6 +904,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 x_label: "wall time (s)".into(),
                 y_label: "log10 relative gap error".into(),
                 curves,
+                y_range: None,
             };
             tangle::analysis::figures::save(&plot, &out.join("accuracy_time_step"))?;
             println!(
@@ -1082,7 +1162,9 @@ fn seed_study(knob: Knob, values: &[f64], study: &StudyArgs) -> anyhow::Result<(
             points,
             markers: true,
             error: Some(error),
+            color: None,
         }],
+        y_range: None,
     };
     tangle::analysis::figures::save(&plot, &stem)?;
     println!("wrote {}.csv, .md, .png and .svg", stem.display());
@@ -1149,7 +1231,9 @@ fn knob_study(knob: Knob, values: &[f64], reference: f64, out: &Path) -> anyhow:
             points,
             markers: true,
             error: None,
+            color: None,
         }],
+        y_range: None,
     };
     tangle::analysis::figures::save(&plot, &out.join(format!("accuracy_{name}")))?;
     println!("wrote {}/accuracy_{name}.csv, .png and .svg", out.display());

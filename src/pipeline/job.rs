@@ -7,6 +7,12 @@ use crate::stage::{Pluviation, Pull, Vibration};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
+/// Version of what a pull records, part of its hash: 2 made `force` the interval mean (it was
+/// the force of an instant) and added the entanglement record and the tension at the maximum,
+/// so pulls stored before are rerun rather than mixed with new ones. Vibration states only
+/// gained columns (their record starts where a resumed run begins), so their hash stays.
+pub const PULL_RECORD_VERSION: u32 = 2;
+
 /// The resolved configuration of one (θ, seed) chain.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Chain {
@@ -130,7 +136,13 @@ impl Chain {
             cycles: 0,
             ..self.vibration
         };
-        fnv_hex(&json(&(&self.model, &self.pluviation, &v, &self.pull)))
+        fnv_hex(&json(&(
+            &self.model,
+            &self.pluviation,
+            &v,
+            &self.pull,
+            PULL_RECORD_VERSION,
+        )))
     }
 
     /// Pluviation output.

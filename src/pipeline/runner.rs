@@ -8,6 +8,7 @@
 use super::job::Chain;
 use super::progress::Progress;
 use super::spec::PipelineSpec;
+use crate::analysis::tracking::EntanglementTrack;
 use crate::checkpoint::{
     CheckpointError, Series, StateMeta, read_meta, read_state, write_diagnostic, write_state,
 };
@@ -139,16 +140,18 @@ fn pluviation_series(r: &PluviationRecord) -> Series {
 }
 
 fn vibration_series(r: &VibrationRecord) -> Series {
+    let mut columns = vec![
+        col("time", "s", &r.time),
+        col("cycle", "1", &r.cycle),
+        col("container_z", "m", &r.container_z),
+        col("kinetic_per_staple", "J", &r.kinetic_per_staple),
+        col("bed_height", "m", &r.bed_height),
+        col("top", "m", &r.top),
+    ];
+    columns.extend(r.entanglement.columns("cycle"));
     Series {
         group: "vibration".into(),
-        columns: vec![
-            col("time", "s", &r.time),
-            col("cycle", "1", &r.cycle),
-            col("container_z", "m", &r.container_z),
-            col("kinetic_per_staple", "J", &r.kinetic_per_staple),
-            col("bed_height", "m", &r.bed_height),
-            col("top", "m", &r.top),
-        ],
+        columns,
     }
 }
 
@@ -164,23 +167,33 @@ fn vibration_record(series: &[Series]) -> VibrationRecord {
         kinetic_per_staple: get("kinetic_per_staple"),
         bed_height: get("bed_height"),
         top: get("top"),
+        entanglement: EntanglementTrack::from_columns(
+            |n| s.column(n).map(<[f64]>::to_vec),
+            "cycle",
+        )
+        .unwrap_or_default(),
         ..Default::default()
     }
 }
 
 fn pull_series(r: &PullRecord) -> Series {
+    let mut columns = vec![
+        col("time", "s", &r.time),
+        col("extension", "m", &r.extension),
+        col("extension_ratio", "1", &r.extension_ratio),
+        col("force_left", "N", &r.force_left),
+        col("force_right", "N", &r.force_right),
+        col("force", "N", &r.force),
+        col("force_instant", "N", &r.force_instant),
+        col("separation", "m", &[r.separation]),
+        col("speed", "m/s", &[r.speed]),
+        col("max_force_sample", "1", &[r.max_force_sample as f64]),
+        col("tension_at_max_force", "N", &r.tension_at_max_force),
+    ];
+    columns.extend(r.entanglement.columns("extension_ratio"));
     Series {
         group: "pull".into(),
-        columns: vec![
-            col("time", "s", &r.time),
-            col("extension", "m", &r.extension),
-            col("extension_ratio", "1", &r.extension_ratio),
-            col("force_left", "N", &r.force_left),
-            col("force_right", "N", &r.force_right),
-            col("force", "N", &r.force),
-            col("separation", "m", &[r.separation]),
-            col("speed", "m/s", &[r.speed]),
-        ],
+        columns,
     }
 }
 

@@ -108,6 +108,16 @@ impl SceneFile {
         pos("[pull] rod_diameter", self.pull.rod_diameter)?;
         pos("[pull] max_extension_ratio", self.pull.max_extension_ratio)?;
         pos("[pull] sample_every", self.pull.sample_every)?;
+        for (name, v) in [
+            ("[vibration] track_every", self.vibration.track_every),
+            ("[pull] track_every", self.pull.track_every),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(format!(
+                    "{name} = {v} must be >= 0 (0 turns the entanglement record off)"
+                ));
+            }
+        }
         if self.pull.rods_per_end == 0 {
             return Err("[pull] rods_per_end must be at least 1".into());
         }

@@ -12,6 +12,8 @@
 //! agreeing (their difference is inertia) is the check the record carries.
 
 use super::settle::{SettleRecord, Settling};
+use crate::analysis::force_chains::tensile_backbone_forces;
+use crate::analysis::tracking::EntanglementTrack;
 use crate::boundary::{Boundary, Cylinder, Motion, Shape};
 use crate::rigid::StapleModel;
 use crate::scene::Container;
@@ -46,6 +48,25 @@ pub struct Pull {
     /// Staple model of this stage: `flexible` (bonded spheres, the paper's) or `rigid`.
     #[serde(default, skip_serializing_if = "StapleModel::is_flexible")]
     pub staple_model: StapleModel,
+    /// Record every staple's entanglement partners every this much u/L (rates on a fixed
+    /// interval, [`crate::analysis::tracking`]); 0 turns it off.
+    #[serde(
+        default = "default_track_every",
+        skip_serializing_if = "is_default_track"
+    )]
+    pub track_every: f64,
+}
+
+/// Default interval of the pull's entanglement record, u/L.
+pub const DEFAULT_TRACK_EXTENSION: f64 = 0.05;
+
+fn default_track_every() -> f64 {
+    DEFAULT_TRACK_EXTENSION
+}
+
+// Left out of stored configurations at its default, so existing job hashes do not change.
+fn is_default_track(v: &f64) -> bool {
+    *v == DEFAULT_TRACK_EXTENSION
 }
 
 impl Default for Pull {
@@ -65,6 +86,7 @@ impl Default for Pull {
             sample_every: 0.005,
             snapshots: vec![0.5, 1.0, 2.0, 3.0],
             staple_model: StapleModel::Flexible,
+            track_every: DEFAULT_TRACK_EXTENSION,
         }
     }
 }
@@ -86,12 +108,23 @@ pub struct PullRecord {
     pub extension: Vec<f64>,
     /// Normalised extension u/L.
     pub extension_ratio: Vec<f64>,
-    /// Force holding back the −x rod set, N.
+    /// Force holding back the −x rod set, N: its mean over the interval since the previous
+    /// sample (the time-integral of the rod force over the steps, divided by their duration;
+    /// the first sample, with no interval before it, is the force of that instant).
     pub force_left: Vec<f64>,
-    /// Force holding back the +x rod set, N.
+    /// Force holding back the +x rod set, N (interval mean, as `force_left`).
     pub force_right: Vec<f64>,
-    /// Bundle force, the mean of the two, N.
+    /// Bundle force, the mean of the two, N (interval mean).
     pub force: Vec<f64>,
+    /// Bundle force at the sample's instant, N (for comparison; it rattles with each contact).
+    pub force_instant: Vec<f64>,
+    /// Sample index of the largest bundle force (the first, if repeated).
+    pub max_force_sample: usize,
+    /// Per staple, the backbone tension at that sample, N
+    /// ([`crate::analysis::force_chains::tensile_backbone_forces`]).
+    pub tension_at_max_force: Vec<f64>,
+    /// Entanglement partners every `track_every` u/L of the pull (progress in u/L).
+    pub entanglement: EntanglementTrack,
     /// The numerical failure that stopped the pull early, if any (the world holds that state).
     #[serde(skip)]
     pub failure: Option<crate::watch::Failure>,
@@ -191,6 +224,14 @@ impl Pull {
         pending.sort_by(f64::total_cmp);
         let mut next_snapshot = 0;
         let mut sample = 0u64;
+        rec.entanglement = EntanglementTrack::every(self.track_every);
+        // The forces of the settled bed before the first sample are not part of the pull.
+        let _ = stepper.take_mean_boundary_force();
+        let set_forces = |forces: &[Vector3<f64>]| {
+            let left: f64 = forces[..n].iter().map(|f| f.x).sum();
+            let right: f64 = -forces[n..].iter().map(|f| f.x).sum::<f64>();
+            (left, right)
+        };
         loop {
             let ratio = (sample as f64 * self.sample_every).min(self.max_extension_ratio);
             let target = t_pull + ratio * separation / (2.0 * v);
@@ -200,16 +241,28 @@ impl Pull {
                 rec.failure = Some(f);
                 break;
             }
-            let forces = &world.boundary_force[first_rod..];
-            let left: f64 = forces[..n].iter().map(|f| f.x).sum();
-            let right: f64 = -forces[n..].iter().map(|f| f.x).sum::<f64>();
+            let instant = set_forces(&world.boundary_force[first_rod..]);
+            let (left, right) = match stepper.take_mean_boundary_force() {
+                Some(mean) => set_forces(&mean[first_rod..]),
+                None => instant,
+            };
             let u = 2.0 * v * (world.time - t_pull);
             rec.time.push(world.time);
             rec.extension.push(u);
             rec.extension_ratio.push(u / separation);
             rec.force_left.push(left);
             rec.force_right.push(right);
-            rec.force.push(0.5 * (left + right));
+            let force = 0.5 * (left + right);
+            rec.force.push(force);
+            rec.force_instant.push(0.5 * (instant.0 + instant.1));
+            // The first sample is an instant (no interval before it), too noisy to be the
+            // maximum unless it is the only one.
+            let k = rec.force.len() - 1;
+            if k <= 1 || force > rec.force[rec.max_force_sample] {
+                rec.max_force_sample = k;
+                rec.tension_at_max_force = tensile_backbone_forces(world);
+            }
+            rec.entanglement.observe(world, ratio, 1e-9);
             on_sample(ratio);
             while next_snapshot < pending.len() && pending[next_snapshot] <= ratio + 1e-12 {
                 at_snapshot(pending[next_snapshot], world);

@@ -9,6 +9,7 @@
 //! Cycle k ends at t₀ + k/f; the stage can hand the state out at any list of cycle counts.
 
 use super::settle::{bed_height, kinetic_per_staple};
+use crate::analysis::tracking::EntanglementTrack;
 use crate::boundary::Motion;
 use crate::rigid::StapleModel;
 use crate::scene::Container;
@@ -32,6 +33,25 @@ pub struct Vibration {
     /// Staple model of this stage: `flexible` (bonded spheres, the paper's) or `rigid`.
     #[serde(default, skip_serializing_if = "StapleModel::is_flexible")]
     pub staple_model: StapleModel,
+    /// Record every staple's entanglement partners every this many cycles, for rates on a
+    /// fixed interval ([`crate::analysis::tracking`]); 0 turns it off.
+    #[serde(
+        default = "default_track_every",
+        skip_serializing_if = "is_default_track"
+    )]
+    pub track_every: f64,
+}
+
+/// Default interval of the entanglement record, cycles.
+pub const DEFAULT_TRACK_CYCLES: f64 = 1.0;
+
+fn default_track_every() -> f64 {
+    DEFAULT_TRACK_CYCLES
+}
+
+// Left out of stored configurations at its default, so existing job hashes do not change.
+fn is_default_track(v: &f64) -> bool {
+    *v == DEFAULT_TRACK_CYCLES
 }
 
 impl Default for Vibration {
@@ -42,6 +62,7 @@ impl Default for Vibration {
             cycles: 10,
             samples_per_cycle: 20,
             staple_model: StapleModel::Flexible,
+            track_every: DEFAULT_TRACK_CYCLES,
         }
     }
 }
@@ -65,6 +86,8 @@ pub struct VibrationRecord {
     pub steps_per_cycle: f64,
     /// Dimensionless peak acceleration Γ = A(2πf)²/g.
     pub gamma: f64,
+    /// Entanglement partners every `track_every` cycles (progress in cycles).
+    pub entanglement: EntanglementTrack,
 }
 
 impl Vibration {
@@ -134,6 +157,12 @@ impl Vibration {
         let period = 1.0 / self.frequency;
         let samples = self.samples_per_cycle.max(1) as u64;
         let mut k = self.cycles_done(world);
+        if rec.entanglement.at.is_empty() {
+            rec.entanglement = EntanglementTrack::every(self.track_every);
+        }
+        let slack = 0.5 * world.dt * self.frequency;
+        rec.entanglement
+            .observe(world, (world.time - t0) * self.frequency, slack);
         let mid_cycle = world.time > t0 + k as f64 * period + 0.5 * world.dt;
         if stops.contains(&k) && !mid_cycle {
             at_stop(k, world, rec);
@@ -167,6 +196,8 @@ impl Vibration {
                     .map(|i| p.position[i].z + p.radius[i])
                     .fold(f64::MIN, f64::max);
                 rec.top.push(top - z);
+                rec.entanglement
+                    .observe(world, (world.time - t0) * self.frequency, slack);
             }
             k += 1;
             if stops.contains(&k) {

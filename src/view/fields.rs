@@ -1,5 +1,5 @@
 //! What a viewer shows beside a state: the per-staple analysis values (entanglement T, backbone
-//! force, membership of the 75 % force chain) broadcast to spheres, and the boundaries as
+//! tension, membership of the 75 % force chain) broadcast to spheres, and the boundaries as
 //! drawable geometry (walls as quadrilaterals, rods as segments with a radius).
 //!
 //! Written to `<state>.view.h5` beside `<state>.h5`, atomically; the state file itself is never
@@ -7,7 +7,7 @@
 
 use crate::World;
 use crate::analysis::entanglement::partners;
-use crate::analysis::force_chains::{backbone_forces, chain_members};
+use crate::analysis::force_chains::{chain_members, tensile_backbone_forces};
 use crate::boundary::Shape;
 use nalgebra::Vector3;
 use std::path::{Path, PathBuf};
@@ -20,7 +20,8 @@ pub const CHAIN_FRACTION: f64 = 0.75;
 pub struct StapleFields {
     /// Staples each staple is entangled with (reciprocal engagement of the nets).
     pub entanglement: Vec<f64>,
-    /// Largest bond force magnitude along the staple's backbone, N.
+    /// Backbone tension: the largest tensile axial bond force along the staple, N (as the
+    /// analysis' force chains, [`tensile_backbone_forces`]).
     pub backbone_force: Vec<f64>,
     /// 1 if the staple belongs to the smallest set carrying 75 % of the summed backbone force.
     pub in_force_chain: Vec<u8>,
@@ -33,7 +34,7 @@ impl StapleFields {
             .iter()
             .map(|p| p.len() as f64)
             .collect();
-        let backbone_force = backbone_forces(world);
+        let backbone_force = tensile_backbone_forces(world);
         let in_force_chain = chain_members(&backbone_force, CHAIN_FRACTION)
             .into_iter()
             .map(u8::from)

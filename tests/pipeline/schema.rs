@@ -29,20 +29,31 @@ fn every_file_matches_the_schema_in_h5py() {
     let a = out.join("analysis");
     let summary = std::fs::read_to_string(a.join("summary.md")).unwrap();
     assert!(summary.contains("| θ (°) | N | peaks |"), "{summary}");
+    assert!(
+        summary.contains("| ⟨T⟩ half-U | ⟨T⟩ per-leg |"),
+        "{summary}"
+    );
     for f in [
         "strengths.csv",
         "fits.csv",
         "entanglement.csv",
+        "rates.csv",
         "force_chains.csv",
+        "force_chain_sizes.csv",
         "figures/force_extension_theta90.png",
         "figures/entanglement_vs_N.svg",
+        "figures/rates_vs_uL.png",
     ] {
         assert!(a.join(f).exists(), "missing analysis output {f}");
     }
     let check = "import h5py,sys; f=h5py.File(sys.argv[1]); \
-                 assert set(f) == {'strengths','fits','entanglement','force_chains'}, set(f); \
+                 assert set(f) == {'strengths','fits','entanglement','rates','force_chains','force_chain_sizes'}, set(f); \
                  assert f['entanglement/mean_T'].attrs['units'] == '1'; \
-                 assert len(f['force_chains/backbone_force_N']) == 3 * 3; print('analysis.h5 ok')";
+                 assert f['entanglement/mean_T_per_leg'].attrs['units'] == '1'; \
+                 assert len(f['force_chains/tension_N']) == 3 * 3 * 2; \
+                 assert set(f['force_chains/at'].asstr()[...]) == {'max_force','snapshot'}; \
+                 import numpy as np; r = f['entanglement/formed_rate'][...]; k = f['entanglement/kind'].asstr()[...]; \
+                 assert np.isnan(r[0]) and np.isfinite(r[1:3]).all(), r; print('analysis.h5 ok')";
     let h = std::process::Command::new(&python)
         .args(["-c", check])
         .arg(a.join("analysis.h5"))
