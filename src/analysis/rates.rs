@@ -11,15 +11,31 @@ pub struct Rates {
     pub net: f64,
 }
 
-/// Rates from partner lists `before` → `after` (ascending lists per staple) over `delta`
-/// (cycles for vibration, u/L for the pull).
-pub fn rates(before: &[Vec<u32>], after: &[Vec<u32>], delta: f64) -> Rates {
-    let n = before.len().min(after.len()).max(1) as f64;
-    let (mut formed, mut lost) = (0usize, 0usize);
+impl Rates {
+    /// Rates that are not defined (no interval to count over): NaN throughout.
+    pub const UNDEFINED: Rates = Rates {
+        formed: f64::NAN,
+        lost: f64::NAN,
+        net: f64::NAN,
+    };
+}
+
+/// Partners in `after` but not `before` (formed) and in `before` but not `after` (lost),
+/// summed over staples; lists ascending per staple.
+pub fn changes(before: &[Vec<u32>], after: &[Vec<u32>]) -> (usize, usize) {
+    let (mut formed, mut lost) = (0, 0);
     for (b, a) in before.iter().zip(after) {
         formed += a.iter().filter(|j| b.binary_search(j).is_err()).count();
         lost += b.iter().filter(|j| a.binary_search(j).is_err()).count();
     }
+    (formed, lost)
+}
+
+/// Rates from partner lists `before` → `after` (ascending lists per staple) over `delta`
+/// (cycles for vibration, u/L for the pull).
+pub fn rates(before: &[Vec<u32>], after: &[Vec<u32>], delta: f64) -> Rates {
+    let n = before.len().min(after.len()).max(1) as f64;
+    let (formed, lost) = changes(before, after);
     let scale = 1.0 / (n * delta);
     Rates {
         formed: formed as f64 * scale,

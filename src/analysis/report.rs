@@ -144,7 +144,7 @@ pub fn analyze_with(dir: &Path, reciprocal: bool) -> anyhow::Result<PathBuf> {
     )
 }
 
-/// ⟨T⟩ with both net kinds, the options' kind first.
+/// ⟨T⟩ with both net kinds: [half-U, per-leg].
 fn mean_t_both(s: &StateFile, o: &AnalysisOptions) -> [f64; 2] {
     let t = |k| mean_count(&partners_with(&s.world, k, o.reciprocal));
     [t(NetKind::HalfU), t(NetKind::PerLeg)]
@@ -180,11 +180,7 @@ fn staple_weight(s: &StateFile) -> f64 {
 fn window_rates(track: Option<&EntanglementTrack>, prev: Option<f64>, to: f64) -> Rates {
     match (track, prev) {
         (Some(tr), Some(p)) => tr.rates_over(p, to),
-        _ => Rates {
-            formed: f64::NAN,
-            lost: f64::NAN,
-            net: f64::NAN,
-        },
+        _ => Rates::UNDEFINED,
     }
 }
 
@@ -224,15 +220,14 @@ struct Collected {
     rates_vs_u: BTreeMap<String, (String, Vec<[f64; 3]>)>,
 }
 
-fn theta_color(theta: &str) -> Option<RGBIndex> {
+/// The paper's colour of a crown–leg angle (a palette index), if it has one.
+fn theta_color(theta: &str) -> Option<usize> {
     match theta {
         "90" => Some(BLUE),
         "20" => Some(RED),
         _ => None,
     }
 }
-
-type RGBIndex = usize;
 
 /// Vibration states of one chain: ⟨T⟩ (both nets) against N and the fixed-interval rates.
 fn vibration_rows(chain: &Path, o: &AnalysisOptions, c: &mut Collected) -> anyhow::Result<()> {

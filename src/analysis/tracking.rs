@@ -11,7 +11,7 @@
 //! indices, integers stored exactly as float64) so a resumed stage continues the count.
 
 use super::entanglement::{NetKind, mean_count, partners_with};
-use super::rates::Rates;
+use super::rates::{Rates, changes};
 use crate::World;
 
 /// Nets the stages track with (the analysis default), counted reciprocally (the paper's).
@@ -32,16 +32,6 @@ pub struct EntanglementTrack {
     pub lost: Vec<f64>,
     /// Every staple's partner list at the last record, ascending.
     pub last: Vec<Vec<u32>>,
-}
-
-/// Partners of `after` not in `before` and of `before` not in `after`, summed over staples.
-fn changes(before: &[Vec<u32>], after: &[Vec<u32>]) -> (usize, usize) {
-    let (mut formed, mut lost) = (0, 0);
-    for (b, a) in before.iter().zip(after) {
-        formed += a.iter().filter(|j| b.binary_search(j).is_err()).count();
-        lost += b.iter().filter(|j| a.binary_search(j).is_err()).count();
-    }
-    (formed, lost)
 }
 
 impl EntanglementTrack {
@@ -129,11 +119,7 @@ impl EntanglementTrack {
             }
         }
         if !(span > 0.0) {
-            return Rates {
-                formed: f64::NAN,
-                lost: f64::NAN,
-                net: f64::NAN,
-            };
+            return Rates::UNDEFINED;
         }
         let scale = 1.0 / span;
         Rates {

@@ -227,7 +227,7 @@ impl Pull {
         rec.entanglement = EntanglementTrack::every(self.track_every);
         // The forces of the settled bed before the first sample are not part of the pull.
         let _ = stepper.take_mean_boundary_force();
-        let set_forces = |forces: &[Vector3<f64>]| {
+        let rod_forces = |forces: &[Vector3<f64>]| {
             let left: f64 = forces[..n].iter().map(|f| f.x).sum();
             let right: f64 = -forces[n..].iter().map(|f| f.x).sum::<f64>();
             (left, right)
@@ -241,9 +241,9 @@ impl Pull {
                 rec.failure = Some(f);
                 break;
             }
-            let instant = set_forces(&world.boundary_force[first_rod..]);
+            let instant = rod_forces(&world.boundary_force[first_rod..]);
             let (left, right) = match stepper.take_mean_boundary_force() {
-                Some(mean) => set_forces(&mean[first_rod..]),
+                Some(mean) => rod_forces(&mean[first_rod..]),
                 None => instant,
             };
             let u = 2.0 * v * (world.time - t_pull);
