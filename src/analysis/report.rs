@@ -472,16 +472,68 @@ fn symlog(n: f64) -> f64 {
     n.signum() * n.abs().ln_1p() / std::f64::consts::LN_10
 }
 
-/// Analyses every chain folder under `dir`; returns `summary.md`'s path.
+/// The further grid axes' values of a chain folder (`key=value`, axis order), as its stored
+/// configuration records them; empty for a grid of θ, N and seed only.
+fn stored_point(chain: &Path) -> anyhow::Result<String> {
+    let Some(state) = files(chain, "").into_iter().next() else {
+        return Ok(String::new());
+    };
+    let meta = crate::checkpoint::read_meta(&state)?;
+    let config: serde_json::Value = serde_json::from_str(&meta.config)
+        .map_err(|e| anyhow::anyhow!("{}: stored configuration: {e}", state.display()))?;
+    let Some(point) = config.get("point").and_then(|p| p.as_object()) else {
+        return Ok(String::new());
+    };
+    Ok(point
+        .iter()
+        .map(|(k, v)| format!("{k}={}", v.as_str().map_or(v.to_string(), str::to_string)))
+        .collect::<Vec<_>>()
+        .join(","))
+}
+
+/// Analyses every chain folder under `dir` into `dir/analysis/`; returns `summary.md`'s path.
+/// A grid with further axes (beyond θ, N and seed) is analysed once per combination of their
+/// values, into `dir/analysis/<key=value,…>/`, with an index in `dir/analysis/summary.md`.
 pub fn analyze_options(dir: &Path, o: &AnalysisOptions) -> anyhow::Result<PathBuf> {
     let out = dir.join("analysis");
-    std::fs::create_dir_all(&out)?;
     let chains = crate::pipeline::job::chain_dirs(dir)?;
     anyhow::ensure!(
         !chains.is_empty(),
         "{}: no theta*_seed* job folders to analyse",
         dir.display()
     );
+    let mut groups: std::collections::BTreeMap<String, Vec<PathBuf>> = Default::default();
+    for c in chains {
+        groups.entry(stored_point(&c)?).or_default().push(c);
+    }
+    if groups.len() == 1 && groups.contains_key("") {
+        return analyze_chains(&groups[""], &out, o);
+    }
+    std::fs::create_dir_all(&out)?;
+    let mut index = String::from(
+        "# Analysis by grid point\n\nThe grid has axes beyond θ, N and seed; each combination of their values is analysed on its own:\n\n",
+    );
+    for (point, chains) in &groups {
+        let name = if point.is_empty() {
+            "base"
+        } else {
+            point.as_str()
+        };
+        analyze_chains(chains, &out.join(name), o)?;
+        index.push_str(&format!(
+            "- [{name}]({name}/summary.md): {} chains\n",
+            chains.len()
+        ));
+    }
+    let path = out.join("summary.md");
+    write(&path, &index)?;
+    Ok(path)
+}
+
+/// Analyses the chain folders `chains` into `out`; returns `summary.md`'s path.
+fn analyze_chains(chains: &[PathBuf], out: &Path, o: &AnalysisOptions) -> anyhow::Result<PathBuf> {
+    let out = out.to_path_buf();
+    std::fs::create_dir_all(&out)?;
     let mut c = Collected {
         strengths: "theta_deg,cycles,seed,peak_index,extension_ratio,strength_N,minimum_N\n".into(),
         entanglement: "theta_deg,seed,kind,cycles,extension_ratio,mean_T,mean_T_half_u,mean_T_per_leg,rate_interval,formed_rate,lost_rate,net_rate\n".into(),
@@ -490,7 +542,7 @@ pub fn analyze_options(dir: &Path, o: &AnalysisOptions) -> anyhow::Result<PathBu
         chain_sizes: "theta_deg,seed,cycles,at,extension_ratio,chain_staples,staples,total_tension_N\n".into(),
         ..Collected::default()
     };
-    for chain in &chains {
+    for chain in chains {
         vibration_rows(chain, o, &mut c)?;
         pull_rows(chain, o, &mut c)?;
     }

@@ -1,7 +1,8 @@
-//! Jobs: one chain per (θ, seed) — pluviation, one vibration run to the largest N, one pull per N —
-//! with the file names and configuration hashes that identify each stage's output.
+//! Jobs: one chain per grid point (θ, seed and any further axes) — pluviation, one vibration run
+//! to the largest N, one pull per N — with the file names and configuration hashes that identify
+//! each stage's output, and the typed job graph that the runner, SLURM and status share.
 
-use super::spec::PipelineSpec;
+use super::spec::{GridPoint, PipelineSpec, value_label};
 use crate::ModelParams;
 use crate::stage::{Pluviation, Pull, Vibration};
 use serde::Serialize;
@@ -30,6 +31,12 @@ pub struct Chain {
     pub pull: Pull,
     /// The N values to keep and pull.
     pub cycles: Vec<u64>,
+    /// Values of the grid's further axes (dotted key, value); empty without such axes.
+    #[serde(
+        skip_serializing_if = "Vec::is_empty",
+        serialize_with = "serialize_point"
+    )]
+    pub point: GridPoint,
     /// Output folder of this chain.
     #[serde(skip)]
     pub dir: PathBuf,
@@ -68,46 +75,81 @@ pub fn fnv_hex(text: &str) -> String {
     format!("{h:016x}")
 }
 
+fn serialize_point<S: serde::Serializer>(point: &GridPoint, s: S) -> Result<S::Ok, S::Error> {
+    use serde::ser::SerializeMap;
+    let mut m = s.serialize_map(Some(point.len()))?;
+    for (k, v) in point {
+        m.serialize_entry(k, v)?;
+    }
+    m.end()
+}
+
 fn json<T: Serialize>(v: &T) -> String {
     serde_json::to_string(v).expect("configuration serialises")
 }
 
 impl Chain {
-    /// Expands a spec into its chains under `out`, θ-major.
+    /// Expands a spec into its chains under `out`: further axes slowest, then θ, then seed.
+    /// The spec must have passed [`PipelineSpec::normalise`] (which checks every grid point).
     pub fn expand(spec: &PipelineSpec, out: &Path) -> Vec<Chain> {
         let mut chains = Vec::new();
-        for &theta in &spec.grid.theta_deg {
-            for &seed in &spec.grid.seeds {
-                let mut pluviation = spec.pluviation.clone();
-                pluviation.staple.theta_deg = theta;
-                pluviation.seed = seed;
-                chains.push(Chain {
-                    theta_deg: theta,
-                    seed,
-                    model: spec.model,
-                    pluviation,
-                    vibration: spec.vibration,
-                    pull: spec.pull.clone(),
-                    cycles: spec.grid.cycles.clone(),
-                    dir: out.join(Self::folder_name(theta, seed)),
-                });
+        for point in spec.grid_points() {
+            let scene = spec
+                .scene_at(&point)
+                .expect("grid points were checked when the spec was loaded");
+            for &theta in &spec.grid.theta_deg {
+                for &seed in &spec.grid.seeds {
+                    let mut pluviation = scene.pluviation.clone();
+                    pluviation.staple.theta_deg = theta;
+                    pluviation.seed = seed;
+                    let mut chain = Chain {
+                        theta_deg: theta,
+                        seed,
+                        model: scene.model,
+                        pluviation,
+                        vibration: scene.vibration,
+                        pull: scene.pull.clone(),
+                        cycles: spec.grid.cycles.clone(),
+                        point: point.clone(),
+                        dir: PathBuf::new(),
+                    };
+                    chain.dir = out.join(chain.name());
+                    chains.push(chain);
+                }
             }
         }
         chains
     }
 
-    fn folder_name(theta_deg: f64, seed: u64) -> String {
-        format!("theta{theta_deg:05.1}_seed{seed}")
-    }
-
-    /// The chain's folder name under the run folder, e.g. `theta090.0_seed1`.
+    /// The chain's folder name under the run folder: `theta090.0_seed1`, then each further
+    /// axis as `_<last key part><value>`, e.g. `theta090.0_seed1_leg_length0.004`.
     pub fn name(&self) -> String {
-        Self::folder_name(self.theta_deg, self.seed)
+        let mut name = format!("theta{:05.1}_seed{}", self.theta_deg, self.seed);
+        for (key, v) in &self.point {
+            let short = key.rsplit('.').next().unwrap_or(key);
+            let value: String = value_label(v)
+                .chars()
+                .map(|c| {
+                    if c.is_ascii_alphanumeric() || ".-+".contains(c) {
+                        c
+                    } else {
+                        '_'
+                    }
+                })
+                .collect();
+            name.push_str(&format!("_{short}{value}"));
+        }
+        name
     }
 
     /// Short label for messages.
     pub fn label(&self) -> String {
-        format!("θ={}° seed={}", self.theta_deg, self.seed)
+        let mut l = format!("θ={}° seed={}", self.theta_deg, self.seed);
+        if !self.point.is_empty() {
+            l.push(' ');
+            l.push_str(&super::spec::point_label(&self.point));
+        }
+        l
     }
 
     /// The chain's full configuration as JSON (stored in every file).
@@ -168,6 +210,127 @@ impl Chain {
     /// Pull snapshot at u/L.
     pub fn pull_snapshot_file(&self, n: u64, ratio: f64) -> PathBuf {
         self.dir.join(format!("pull_N{n:06}_u{ratio:.3}.h5"))
+    }
+}
+
+/// One stage of a chain, typed: what a job runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum StageKey {
+    /// Pluviation from the chain's placement.
+    Pluviation,
+    /// One vibration run through every kept N.
+    Vibration,
+    /// The pull from the state after `cycles` vibration cycles.
+    Pull {
+        /// N, vibration cycles before the pull.
+        cycles: u64,
+    },
+}
+
+impl StageKey {
+    /// The stage part of a job id and the name of its SLURM array: `pluviation`,
+    /// `vibration`, `pull_N2`.
+    pub fn name(self) -> String {
+        match self {
+            StageKey::Pluviation => "pluviation".into(),
+            StageKey::Vibration => "vibration".into(),
+            StageKey::Pull { cycles } => format!("pull_N{cycles}"),
+        }
+    }
+
+    /// The stage this one starts from, if any.
+    pub fn input(self) -> Option<StageKey> {
+        match self {
+            StageKey::Pluviation => None,
+            StageKey::Vibration => Some(StageKey::Pluviation),
+            StageKey::Pull { .. } => Some(StageKey::Vibration),
+        }
+    }
+}
+
+/// One job: a stage of a chain and the jobs it waits for.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Job {
+    /// Index of its chain in [`JobGraph::chains`].
+    pub chain: usize,
+    /// Its stage.
+    pub stage: StageKey,
+    /// Indices (in [`JobGraph::jobs`]) of the jobs whose outputs it starts from.
+    pub deps: Vec<usize>,
+}
+
+/// Every job of a pipeline with its dependencies, chain by chain in grid order, stages in run
+/// order: the one description that the runner, `--only`, SLURM and status read.
+#[derive(Debug, Clone)]
+pub struct JobGraph {
+    /// The chains, in grid order.
+    pub chains: Vec<Chain>,
+    /// The jobs.
+    pub jobs: Vec<Job>,
+}
+
+impl JobGraph {
+    /// The graph of `spec`'s chains under `out`.
+    pub fn new(spec: &PipelineSpec, out: &Path) -> Self {
+        let chains = Chain::expand(spec, out);
+        let mut jobs: Vec<Job> = Vec::new();
+        for (ci, c) in chains.iter().enumerate() {
+            let mut stages = vec![StageKey::Pluviation, StageKey::Vibration];
+            stages.extend(c.cycles.iter().map(|&n| StageKey::Pull { cycles: n }));
+            let first = jobs.len();
+            for stage in stages {
+                let deps = stage
+                    .input()
+                    .and_then(|d| jobs[first..].iter().position(|j| j.stage == d))
+                    .map(|k| vec![first + k])
+                    .unwrap_or_default();
+                jobs.push(Job {
+                    chain: ci,
+                    stage,
+                    deps,
+                });
+            }
+        }
+        JobGraph { chains, jobs }
+    }
+
+    /// The id of job `j` for `tangle run --only`: `<chain folder>/<stage>`, e.g.
+    /// `theta090.0_seed1/pull_N2`.
+    pub fn id(&self, j: usize) -> String {
+        let job = &self.jobs[j];
+        format!("{}/{}", self.chains[job.chain].name(), job.stage.name())
+    }
+
+    /// The job with id `id`, if any.
+    pub fn find(&self, id: &str) -> Option<usize> {
+        (0..self.jobs.len()).find(|&j| self.id(j) == id)
+    }
+
+    /// The distinct stages, in run order.
+    pub fn stages(&self) -> Vec<StageKey> {
+        let mut v: Vec<StageKey> = Vec::new();
+        for j in &self.jobs {
+            if !v.contains(&j.stage) {
+                v.push(j.stage);
+            }
+        }
+        v
+    }
+
+    /// The files job `j` writes, each with the hash it must carry to count as done (the
+    /// vibration's: one state per kept N).
+    pub fn outputs(&self, j: usize) -> Vec<(PathBuf, String)> {
+        let job = &self.jobs[j];
+        let c = &self.chains[job.chain];
+        match job.stage {
+            StageKey::Pluviation => vec![(c.pluviation_file(), c.pluviation_hash())],
+            StageKey::Vibration => c
+                .cycles
+                .iter()
+                .map(|&n| (c.vibration_file(n), c.vibration_hash()))
+                .collect(),
+            StageKey::Pull { cycles } => vec![(c.pull_file(cycles), c.pull_hash())],
+        }
     }
 }
 

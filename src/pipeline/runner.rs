@@ -5,7 +5,7 @@
 //! configuration is *stale*; either makes the run stop with a bad-input error, computing nothing.
 //! Jobs whose inputs exist run on `jobs` worker threads; a failed job only stops its dependants.
 
-use super::job::Chain;
+use super::job::{Chain, JobGraph, StageKey};
 use super::progress::Progress;
 use super::spec::PipelineSpec;
 use crate::analysis::tracking::EntanglementTrack;
@@ -46,24 +46,6 @@ impl From<String> for Stop {
     }
 }
 
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum Kind {
-    Pluviate,
-    Vibrate,
-    Pull(u64),
-}
-
-impl Kind {
-    /// The stage part of a job id.
-    fn stage_name(self) -> String {
-        match self {
-            Kind::Pluviate => "pluviation".into(),
-            Kind::Vibrate => "vibration".into(),
-            Kind::Pull(n) => format!("pull_N{n}"),
-        }
-    }
-}
-
 #[derive(Debug, Clone, PartialEq)]
 enum State {
     Pending,
@@ -72,14 +54,6 @@ enum State {
     Failed(String),
     Skipped,
     Interrupted,
-}
-
-#[derive(Debug)]
-struct Job {
-    chain: usize,
-    kind: Kind,
-    deps: Vec<usize>,
-    state: State,
 }
 
 /// What a file on disk means for its stage.
@@ -508,68 +482,39 @@ fn preflight(chains: &[Chain]) -> Vec<String> {
     problems
 }
 
-/// The id of a chain's stage for `tangle run --only`: `<chain folder>/<stage>`, e.g.
-/// `theta090.0_seed1/pull_N2`.
-fn job_id(chain: &Chain, kind: Kind) -> String {
-    format!("{}/{}", chain.name(), kind.stage_name())
-}
-
 /// Every job id of a pipeline, chain by chain in grid order, stages in run order.
 pub fn job_ids(spec: &PipelineSpec) -> Vec<String> {
-    let chains = Chain::expand(spec, Path::new(""));
-    job_list(&chains)
-        .iter()
-        .map(|j| job_id(&chains[j.chain], j.kind))
-        .collect()
+    let g = JobGraph::new(spec, Path::new(""));
+    (0..g.jobs.len()).map(|j| g.id(j)).collect()
 }
 
-/// The jobs of `chains` with their dependencies; stages whose outputs are valid are done.
-fn job_list(chains: &[Chain]) -> Vec<Job> {
-    let mut list: Vec<Job> = Vec::new();
-    for (ci, c) in chains.iter().enumerate() {
-        let pluv_done = matches!(
-            probe(&c.pluviation_file(), &c.pluviation_hash()),
-            FileStatus::Valid(_)
-        );
-        let vib_done = c.cycles.iter().all(|&n| {
-            matches!(
-                probe(&c.vibration_file(n), &c.vibration_hash()),
-                FileStatus::Valid(_)
-            )
-        });
-        let p = list.len();
-        list.push(Job {
-            chain: ci,
-            kind: Kind::Pluviate,
-            deps: vec![],
-            state: if pluv_done || vib_done {
+/// Whether every output of job `j` is valid (a pluviation also counts as done once its
+/// vibration is: the vibration states are what later stages need).
+fn is_done(g: &JobGraph, j: usize) -> bool {
+    let valid = |k: usize| {
+        g.outputs(k)
+            .iter()
+            .all(|(p, h)| matches!(probe(p, h), FileStatus::Valid(_)))
+    };
+    valid(j)
+        || (g.jobs[j].stage == StageKey::Pluviation
+            && g.jobs
+                .iter()
+                .position(|k| k.chain == g.jobs[j].chain && k.stage == StageKey::Vibration)
+                .is_some_and(valid))
+}
+
+/// The state of every job of `g`: done where its outputs are valid, else pending.
+fn job_states(g: &JobGraph) -> Vec<State> {
+    (0..g.jobs.len())
+        .map(|j| {
+            if is_done(g, j) {
                 State::Done
             } else {
                 State::Pending
-            },
-        });
-        let v = list.len();
-        list.push(Job {
-            chain: ci,
-            kind: Kind::Vibrate,
-            deps: vec![p],
-            state: if vib_done {
-                State::Done
-            } else {
-                State::Pending
-            },
-        });
-        for &n in &c.cycles {
-            let done = matches!(probe(&c.pull_file(n), &c.pull_hash()), FileStatus::Valid(_));
-            list.push(Job {
-                chain: ci,
-                kind: Kind::Pull(n),
-                deps: vec![v],
-                state: if done { State::Done } else { State::Pending },
-            });
-        }
-    }
-    list
+            }
+        })
+        .collect()
 }
 
 fn create_dirs(chains: &[Chain]) -> Result<(), RunError> {
@@ -580,11 +525,16 @@ fn create_dirs(chains: &[Chain]) -> Result<(), RunError> {
     Ok(())
 }
 
-fn run_stage(c: &Chain, kind: Kind, spec: &PipelineSpec, progress: &Progress) -> Result<(), Stop> {
-    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| match kind {
-        Kind::Pluviate => run_pluviation(c, progress),
-        Kind::Vibrate => run_vibration(c, &spec.checkpoint, progress),
-        Kind::Pull(n) => run_pull(c, n, progress),
+fn run_stage(
+    c: &Chain,
+    stage: StageKey,
+    spec: &PipelineSpec,
+    progress: &Progress,
+) -> Result<(), Stop> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| match stage {
+        StageKey::Pluviation => run_pluviation(c, progress),
+        StageKey::Vibration => run_vibration(c, &spec.checkpoint, progress),
+        StageKey::Pull { cycles } => run_pull(c, cycles, progress),
     }))
     .unwrap_or_else(|_| {
         Err(Stop::Failed(
@@ -597,18 +547,18 @@ fn run_stage(c: &Chain, kind: Kind, spec: &PipelineSpec, progress: &Progress) ->
 pub fn run(spec: &PipelineSpec, out: &Path, jobs: usize) -> Result<usize, RunError> {
     std::fs::create_dir_all(out)
         .map_err(|e| RunError::BadInput(format!("{}: cannot create: {e}", out.display())))?;
-    let chains = Chain::expand(spec, out);
-    let problems = preflight(&chains);
+    let graph = JobGraph::new(spec, out);
+    let problems = preflight(&graph.chains);
     if !problems.is_empty() {
         return Err(RunError::BadInput(problems.join("\n")));
     }
-    create_dirs(&chains)?;
-    let list = job_list(&chains);
-    let pending = list.iter().filter(|j| j.state == State::Pending).count();
+    create_dirs(&graph.chains)?;
+    let states = job_states(&graph);
+    let pending = states.iter().filter(|s| **s == State::Pending).count();
     if pending == 0 {
         println!(
             "nothing to do: all {} stages of `{}` are up to date in {}",
-            list.len(),
+            states.len(),
             spec.name,
             out.display()
         );
@@ -616,30 +566,27 @@ pub fn run(spec: &PipelineSpec, out: &Path, jobs: usize) -> Result<usize, RunErr
     }
     println!(
         "{pending} of {} stages to run on {} worker(s)",
-        list.len(),
+        states.len(),
         jobs.max(1)
     );
     let progress = Progress::new(pending);
-    let sched = Mutex::new(list);
+    let sched = Mutex::new(states);
     let cv = Condvar::new();
     std::thread::scope(|s| {
         for _ in 0..jobs.max(1) {
-            s.spawn(|| worker(&sched, &cv, &chains, spec, &progress));
+            s.spawn(|| worker(&sched, &cv, &graph, spec, &progress));
         }
     });
     progress.finish();
-    let list = sched
+    let states = sched
         .into_inner()
         .expect("no worker panicked holding the lock");
-    let failed: Vec<String> = list
+    let failed: Vec<String> = states
         .iter()
-        .filter_map(|j| match &j.state {
-            State::Failed(e) => Some(format!("{} {:?}: {e}", chains[j.chain].label(), j.kind)),
-            State::Skipped => Some(format!(
-                "{} {:?}: skipped (an input failed)",
-                chains[j.chain].label(),
-                j.kind
-            )),
+        .enumerate()
+        .filter_map(|(j, s)| match s {
+            State::Failed(e) => Some(format!("{}: {e}", graph.id(j))),
+            State::Skipped => Some(format!("{}: skipped (an input failed)", graph.id(j))),
             _ => None,
         })
         .collect();
@@ -662,22 +609,17 @@ fn interrupted_message(out: &Path) -> String {
 /// Runs the one job `id` (see [`job_ids`]) if its inputs are complete: what a SLURM array task
 /// does. Returns 1, or 0 if its output is already valid.
 pub fn run_only(spec: &PipelineSpec, out: &Path, id: &str) -> Result<usize, RunError> {
-    let all = Chain::expand(spec, out);
-    let list = job_list(&all);
-    let Some(idx) = list
-        .iter()
-        .position(|j| job_id(&all[j.chain], j.kind) == id)
-    else {
-        let ids = job_ids(spec);
+    let graph = JobGraph::new(spec, out);
+    let Some(j) = graph.find(id) else {
+        let n = graph.jobs.len();
         return Err(RunError::BadInput(format!(
-            "--only {id}: no such job in pipeline `{}`; its {} jobs are {} … {} (list them all with `tangle jobs PIPELINE`)",
+            "--only {id}: no such job in pipeline `{}`; its {n} jobs are {} … {} (list them all with `tangle jobs PIPELINE`)",
             spec.name,
-            ids.len(),
-            ids.first().map_or("", |s| s.as_str()),
-            ids.last().map_or("", |s| s.as_str()),
+            graph.id(0),
+            graph.id(n - 1),
         )));
     };
-    let chain = &all[list[idx].chain];
+    let chain = &graph.chains[graph.jobs[j].chain];
     std::fs::create_dir_all(out)
         .map_err(|e| RunError::BadInput(format!("{}: cannot create: {e}", out.display())))?;
     let problems = preflight(std::slice::from_ref(chain));
@@ -685,24 +627,19 @@ pub fn run_only(spec: &PipelineSpec, out: &Path, id: &str) -> Result<usize, RunE
         return Err(RunError::BadInput(problems.join("\n")));
     }
     create_dirs(std::slice::from_ref(chain))?;
-    // Probe again: preflight may have set a corrupt file aside.
-    let list = job_list(std::slice::from_ref(chain));
-    let job = list
-        .iter()
-        .find(|j| job_id(chain, j.kind) == id)
-        .expect("the job is in its own chain");
-    if job.state == State::Done {
+    // Probe after the preflight: it may have set a corrupt file aside.
+    if is_done(&graph, j) {
         println!("nothing to do: {id} is up to date in {}", out.display());
         return Ok(0);
     }
-    if let Some(d) = job.deps.iter().find(|&&d| list[d].state != State::Done) {
+    if let Some(&d) = graph.jobs[j].deps.iter().find(|&&d| !is_done(&graph, d)) {
         return Err(RunError::Failed(format!(
             "{id}: its input {} has not completed; run that job first",
-            job_id(chain, list[*d].kind)
+            graph.id(d)
         )));
     }
     let progress = Progress::new(1);
-    let result = run_stage(chain, job.kind, spec, &progress);
+    let result = run_stage(chain, graph.jobs[j].stage, spec, &progress);
     progress.stage_done();
     progress.finish();
     match result {
@@ -711,60 +648,59 @@ pub fn run_only(spec: &PipelineSpec, out: &Path, id: &str) -> Result<usize, RunE
         Err(Stop::Interrupted) => Err(RunError::Interrupted(interrupted_message(out))),
     }
 }
+
 fn worker(
-    sched: &Mutex<Vec<Job>>,
+    sched: &Mutex<Vec<State>>,
     cv: &Condvar,
-    chains: &[Chain],
+    graph: &JobGraph,
     spec: &PipelineSpec,
     progress: &Progress,
 ) {
+    let deps = |k: usize| graph.jobs[k].deps.iter().copied();
     loop {
-        let (idx, chain, kind) = {
-            let mut list = sched.lock().expect("lock");
+        let k = {
+            let mut states = sched.lock().expect("lock");
             loop {
                 let mut changed = true;
                 while changed {
                     changed = false;
-                    for k in 0..list.len() {
-                        if list[k].state == State::Pending
-                            && list[k].deps.iter().any(|&d| {
-                                matches!(list[d].state, State::Failed(_) | State::Skipped)
-                            })
+                    for k in 0..states.len() {
+                        if states[k] == State::Pending
+                            && deps(k)
+                                .any(|d| matches!(states[d], State::Failed(_) | State::Skipped))
                         {
-                            list[k].state = State::Skipped;
+                            states[k] = State::Skipped;
                             changed = true;
                         }
                     }
                 }
                 // Once a stop is requested nothing new starts; running jobs save and return.
-                let next = (0..list.len()).find(|&k| {
-                    list[k].state == State::Pending
-                        && list[k].deps.iter().all(|&d| list[d].state == State::Done)
+                let next = (0..states.len()).find(|&k| {
+                    states[k] == State::Pending && deps(k).all(|d| states[d] == State::Done)
                 });
                 if let Some(k) = next.filter(|_| !crate::interrupt::requested()) {
-                    list[k].state = State::Running;
-                    break (k, list[k].chain, list[k].kind);
+                    states[k] = State::Running;
+                    break k;
                 }
-                let waiting = |j: &Job| {
-                    j.state == State::Running
-                        || (j.state == State::Pending && !crate::interrupt::requested())
+                let waiting = |s: &State| {
+                    *s == State::Running || (*s == State::Pending && !crate::interrupt::requested())
                 };
-                if !list.iter().any(waiting) {
+                if !states.iter().any(waiting) {
                     cv.notify_all();
                     return;
                 }
-                list = cv.wait(list).expect("lock");
+                states = cv.wait(states).expect("lock");
             }
         };
-        let c = &chains[chain];
-        let result = run_stage(c, kind, spec, progress);
+        let c = &graph.chains[graph.jobs[k].chain];
+        let result = run_stage(c, graph.jobs[k].stage, spec, progress);
         progress.stage_done();
-        let mut list = sched.lock().expect("lock");
-        list[idx].state = match result {
+        let mut states = sched.lock().expect("lock");
+        states[k] = match result {
             Ok(()) => State::Done,
             Err(Stop::Interrupted) => State::Interrupted,
             Err(Stop::Failed(e)) => {
-                eprintln!("[{}] {kind:?} failed: {e}", c.label());
+                eprintln!("[{}] failed: {e}", graph.id(k));
                 State::Failed(e)
             }
         };

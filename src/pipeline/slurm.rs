@@ -12,8 +12,7 @@
 //! SIGTERM the batch script forwards the signal, tangle saves a checkpoint and exits with
 //! [`crate::interrupt::EXIT_INTERRUPTED`], and the script requeues the task, which resumes.
 
-use super::job::Chain;
-use super::runner::job_ids;
+use super::job::{JobGraph, StageKey};
 use super::spec::PipelineSpec;
 use crate::Model;
 use serde::{Deserialize, Serialize};
@@ -202,28 +201,23 @@ pub fn export(spec: &PipelineSpec, out: &Path, opts: &SlurmOptions) -> Result<Sl
     let max_array = opts.max_array_size.max(1);
     let dir = opts.dir.clone().unwrap_or_else(|| out.join("slurm"));
 
-    let chains = Chain::expand(spec, out);
-    let ids = job_ids(spec);
-    let stage_of = |id: &str| id.rsplit('/').next().unwrap_or_default().to_string();
+    let graph = JobGraph::new(spec, out);
+    let chains = &graph.chains;
     let mut arrays: Vec<StageArray> = Vec::new();
-    let mut stages: Vec<String> = vec!["pluviation".into(), "vibration".into()];
-    stages.extend(spec.grid.cycles.iter().map(|n| format!("pull_N{n}")));
-    for stage in &stages {
-        let jobs: Vec<String> = ids
-            .iter()
-            .filter(|id| stage_of(id) == *stage)
-            .cloned()
+    for stage in graph.stages() {
+        let jobs: Vec<usize> = (0..graph.jobs.len())
+            .filter(|&j| graph.jobs[j].stage == stage)
             .collect();
         debug_assert_eq!(jobs.len(), chains.len());
-        let (after, time) = match stage.as_str() {
-            "pluviation" => (None, t_pluv.clone()),
-            "vibration" => (Some("pluviation".to_string()), t_vib.clone()),
-            _ => (Some("vibration".to_string()), t_pull.clone()),
+        let time = match stage {
+            StageKey::Pluviation => t_pluv.clone(),
+            StageKey::Vibration => t_vib.clone(),
+            StageKey::Pull { .. } => t_pull.clone(),
         };
         arrays.push(StageArray {
-            stage: stage.clone(),
-            after,
-            jobs,
+            stage: stage.name(),
+            after: stage.input().map(StageKey::name),
+            jobs: jobs.iter().map(|&j| graph.id(j)).collect(),
             time,
         });
     }

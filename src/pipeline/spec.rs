@@ -6,6 +6,7 @@
 //! theta_deg = [20.0, 90.0]          # crown–leg angles
 //! cycles = [0, 1, 2]                # vibration cycle counts N at which to pull
 //! seeds = [1, 2]                    # realisations
+//! "pluviation.staple.leg_length" = [4e-3, 5.78e-3]   # optional: any scalar of the tables below
 //! [model]       # tangle::ModelParams
 //! [pluviation]  # tangle::stage::Pluviation (θ and seed come from the grid)
 //! [vibration]   # tangle::stage::Vibration (cycles = the grid's largest N)
@@ -20,9 +21,9 @@ use crate::stage::{Pluviation, Pull, Vibration};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-/// The parameter grid.
+/// The parameter grid: θ, N and seed, and any further scalar key of the stage tables as an axis.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(try_from = "toml::Table", into = "toml::Table")]
 pub struct Grid {
     /// Crown–leg angles θ, degrees.
     pub theta_deg: Vec<f64>,
@@ -30,6 +31,137 @@ pub struct Grid {
     pub cycles: Vec<u64>,
     /// Realisation seeds.
     pub seeds: Vec<u64>,
+    /// Further axes, in the order written: a dotted key of `[model]`, `[pluviation]`,
+    /// `[vibration]` or `[pull]` (e.g. `"pluviation.staple.leg_length"`) and its values.
+    pub axes: Vec<GridAxis>,
+}
+
+/// One further grid axis: a dotted key of the stage tables and the values it takes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GridAxis {
+    /// Dotted key, e.g. `pluviation.staple.leg_length`.
+    pub key: String,
+    /// Its values (TOML scalars), duplicates removed, in the order written.
+    pub values: Vec<toml::Value>,
+}
+
+/// Tables whose keys may be grid axes: the ones that determine the physics.
+pub const AXIS_TABLES: [&str; 4] = ["model", "pluviation", "vibration", "pull"];
+
+/// Keys that cannot be axes because the grid or the pipeline sets them.
+const DERIVED_KEYS: [&str; 4] = [
+    "pluviation.staple.theta_deg",
+    "pluviation.seed",
+    "vibration.cycles",
+    "pull.container",
+];
+
+impl GridAxis {
+    /// The axis name in folder names: the key's last part (`leg_length`).
+    pub fn short_name(&self) -> &str {
+        self.key.rsplit('.').next().unwrap_or(&self.key)
+    }
+}
+
+/// A grid value as it appears in folder names and labels (`0.004`, `rigid`, `100`).
+pub fn value_label(v: &toml::Value) -> String {
+    match v {
+        toml::Value::String(s) => s.clone(),
+        other => other.to_string(),
+    }
+}
+
+fn numbers<T: serde::de::DeserializeOwned>(
+    t: &mut toml::Table,
+    key: &str,
+) -> Result<Vec<T>, String> {
+    let v = t
+        .remove(key)
+        .ok_or_else(|| format!("[grid] {key} is missing: list at least one value"))?;
+    v.try_into()
+        .map_err(|e| format!("[grid] {key}: {}", e.to_string().trim()))
+}
+
+impl TryFrom<toml::Table> for Grid {
+    type Error = String;
+
+    fn try_from(mut t: toml::Table) -> Result<Self, String> {
+        let theta_deg = numbers(&mut t, "theta_deg")?;
+        let cycles = numbers(&mut t, "cycles")?;
+        let seeds = numbers(&mut t, "seeds")?;
+        let mut axes = Vec::new();
+        for (key, v) in t {
+            let table = key.split('.').next().unwrap_or_default();
+            if !key.contains('.') || !AXIS_TABLES.contains(&table) {
+                return Err(format!(
+                    "[grid] unknown key `{key}`: the grid takes theta_deg, cycles, seeds and dotted keys of [{}] written in quotes, e.g. \"pluviation.staple.leg_length\" = [4e-3, 5.78e-3]",
+                    AXIS_TABLES.join("], [")
+                ));
+            }
+            if DERIVED_KEYS.contains(&key.as_str()) {
+                return Err(format!(
+                    "[grid] \"{key}\" cannot be an axis: the pipeline sets it (use theta_deg, seeds or cycles)"
+                ));
+            }
+            let toml::Value::Array(list) = v else {
+                return Err(format!("[grid] \"{key}\" must be a list of values"));
+            };
+            let mut values: Vec<toml::Value> = Vec::new();
+            for x in list {
+                if matches!(x, toml::Value::Array(_) | toml::Value::Table(_)) {
+                    return Err(format!(
+                        "[grid] \"{key}\": axis values must be scalars (numbers, strings or booleans)"
+                    ));
+                }
+                if !values.contains(&x) {
+                    values.push(x);
+                }
+            }
+            if values.is_empty() {
+                return Err(format!("[grid] \"{key}\" must list at least one value"));
+            }
+            axes.push(GridAxis { key, values });
+        }
+        Ok(Grid {
+            theta_deg,
+            cycles,
+            seeds,
+            axes,
+        })
+    }
+}
+
+impl From<Grid> for toml::Table {
+    fn from(g: Grid) -> Self {
+        let mut t = toml::Table::new();
+        let list = |v: Vec<toml::Value>| toml::Value::Array(v);
+        t.insert(
+            "theta_deg".into(),
+            list(g.theta_deg.into_iter().map(toml::Value::Float).collect()),
+        );
+        t.insert(
+            "cycles".into(),
+            list(
+                g.cycles
+                    .into_iter()
+                    .map(|n| toml::Value::Integer(n as i64))
+                    .collect(),
+            ),
+        );
+        t.insert(
+            "seeds".into(),
+            list(
+                g.seeds
+                    .into_iter()
+                    .map(|n| toml::Value::Integer(n as i64))
+                    .collect(),
+            ),
+        );
+        for a in g.axes {
+            t.insert(a.key, list(a.values));
+        }
+        t
+    }
 }
 
 /// How often a vibration run writes an intermediate checkpoint.
@@ -139,14 +271,72 @@ impl PipelineSpec {
         }
         self.vibration.cycles = *g.cycles.last().expect("non-empty");
         self.pull.container = self.pluviation.container;
-        let scene = SceneFile {
+        for point in self.grid_points() {
+            let scene = self.scene_at(&point)?;
+            let at = if point.is_empty() {
+                String::new()
+            } else {
+                format!(" (at grid point {})", point_label(&point))
+            };
+            scene.validate().map_err(|e| format!("{e}{at}"))?;
+        }
+        Ok(())
+    }
+
+    /// The stage tables of this file, without the grid's further axes applied.
+    pub fn scene(&self) -> SceneFile {
+        SceneFile {
             model: self.model,
             pluviation: self.pluviation.clone(),
             vibration: self.vibration,
             pull: self.pull.clone(),
-        };
-        scene.validate()
+        }
     }
+
+    /// Every combination of the further axes' values, first axis slowest (one empty point
+    /// when the grid has none).
+    pub fn grid_points(&self) -> Vec<GridPoint> {
+        let mut points: Vec<GridPoint> = vec![Vec::new()];
+        for a in &self.grid.axes {
+            points = points
+                .into_iter()
+                .flat_map(|p| {
+                    a.values.iter().map(move |v| {
+                        let mut q = p.clone();
+                        q.push((a.key.clone(), v.clone()));
+                        q
+                    })
+                })
+                .collect();
+        }
+        points
+    }
+
+    /// The stage tables with a grid point's values set (the pull's container follows the
+    /// pluviation's, as everywhere).
+    pub fn scene_at(&self, point: &GridPoint) -> Result<SceneFile, String> {
+        let mut scene = self.scene();
+        for (key, value) in point {
+            scene = scene
+                .with_value(key, value)
+                .map_err(|e| format!("[grid] {e}"))?;
+        }
+        scene.pull.container = scene.pluviation.container;
+        scene.vibration.cycles = self.vibration.cycles;
+        Ok(scene)
+    }
+}
+
+/// Values of the further grid axes at one grid point: (dotted key, value), in axis order.
+pub type GridPoint = Vec<(String, toml::Value)>;
+
+/// `key=value` pairs of a grid point, comma-separated, for messages and tables.
+pub fn point_label(point: &GridPoint) -> String {
+    point
+        .iter()
+        .map(|(k, v)| format!("{k}={}", value_label(v)))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 #[cfg(test)]

@@ -76,6 +76,40 @@ impl SceneFile {
         Ok(scene)
     }
 
+    /// This scene with the scalar at dotted `key` (e.g. `pluviation.staple.leg_length`) set to
+    /// `value`: what a grid axis does to each of its chains. The key must name an existing
+    /// scalar of these tables (one left at its default counts), and the value must have its type.
+    pub fn with_value(&self, key: &str, value: &toml::Value) -> Result<SceneFile, String> {
+        let mut root = toml::Value::try_from(self).map_err(|e| format!("{key}: {e}"))?;
+        let parts: Vec<&str> = key.split('.').collect();
+        let defaults = toml::Value::try_from(SceneFile::default()).map_err(|e| e.to_string())?;
+        let mut node = &mut root;
+        let mut default = Some(&defaults);
+        for (k, part) in parts.iter().enumerate() {
+            let last = k + 1 == parts.len();
+            default = default.and_then(|d| d.get(part));
+            let table = node
+                .as_table_mut()
+                .ok_or_else(|| format!("\"{key}\": `{}` is not a table", parts[..k].join(".")))?;
+            if last {
+                if let Some(old) = table.get(*part).or(default) {
+                    if matches!(old, toml::Value::Table(_) | toml::Value::Array(_)) {
+                        return Err(format!(
+                            "\"{key}\" is a table or list, not a scalar: name one of its keys"
+                        ));
+                    }
+                }
+                table.insert((*part).to_string(), value.clone());
+                break;
+            }
+            node = table
+                .entry((*part).to_string())
+                .or_insert_with(|| toml::Value::Table(Default::default()));
+        }
+        root.try_into::<SceneFile>()
+            .map_err(|e| format!("\"{key}\" = {value}: {}", e.to_string().trim()))
+    }
+
     /// Range checks that serde cannot express.
     pub fn validate(&self) -> Result<(), String> {
         self.model.validate().map_err(|e| format!("[model] {e}"))?;
