@@ -24,13 +24,8 @@ pub fn kinetic_energy(world: &World) -> f64 {
 }
 
 /// Translational plus spin kinetic energy of spheres, J.
-pub fn sphere_kinetic_energy(p: &crate::world::Particles) -> f64 {
-    (0..p.len())
-        .map(|i| {
-            0.5 * p.mass[i] * p.velocity[i].norm_squared()
-                + 0.5 * p.inertia[i] * p.angular_velocity[i].norm_squared()
-        })
-        .sum()
+pub fn sphere_kinetic_energy(p: &crate::particles::Particles) -> f64 {
+    p.kinetic_energy()
 }
 
 impl Energy {

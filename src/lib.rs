@@ -27,6 +27,7 @@ pub mod model_study;
 pub mod neighbor;
 pub mod output;
 pub mod parallel;
+pub mod particles;
 pub mod pipeline;
 pub mod rigid;
 pub mod scene;

@@ -7,6 +7,10 @@ use crate::units;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
+/// Default safety fraction of the critical step (`time_step_fraction`): 0.25 gives 6.8e-7 s for
+/// the paper's staple, close to the paper's 2e-5·sqrt(l/g) = 7.1e-7 s.
+pub const DEFAULT_SAFETY: f64 = 0.25;
+
 /// User-level physical parameters, SI units. Defaults are the paper's (section III).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -34,7 +38,7 @@ pub struct ModelParams {
 }
 
 fn is_default_time_step_fraction(f: &f64) -> bool {
-    *f == crate::timestep::DEFAULT_SAFETY
+    *f == DEFAULT_SAFETY
 }
 
 impl Default for ModelParams {
@@ -48,7 +52,7 @@ impl Default for ModelParams {
             restitution: 0.5,
             tangential_damping_ratio: 1.0,
             bond_damping_ratio: 0.1,
-            time_step_fraction: crate::timestep::DEFAULT_SAFETY,
+            time_step_fraction: DEFAULT_SAFETY,
         }
     }
 }

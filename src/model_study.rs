@@ -7,14 +7,17 @@
 //! time-step fraction, stiffness scaling, sphere spacing).
 
 use crate::Model;
+use crate::World;
 use crate::analysis::entanglement::mean_entanglement;
 use crate::analysis::peaks::find_peaks;
 use crate::analysis::report::PEAK_DROP;
 use crate::pipeline::spec::PipelineSpec;
 use crate::rigid::StapleModel;
-use crate::stage::VibrationRecord;
+use crate::stage::chain::{self, ChainSink};
+use crate::stage::{
+    PluviationRecord, PullRecord, Record, Series, Stage, StageContext, VibrationRecord,
+};
 use statrs::distribution::{ContinuousCDF, StudentsT};
-use std::time::Instant;
 
 /// Staple models of pluviation, vibration and pull.
 pub type StageModels = [StapleModel; 3];
@@ -75,49 +78,57 @@ pub fn run_chain(
     pluviation.staple.theta_deg = theta_deg;
     pluviation.seed = seed;
     pluviation.staple_model = models[0];
-    let t = Instant::now();
     let mut world = pluviation.build(Model::new(spec.model, pluviation.staple)?)?;
-    let rec = pluviation.settle(&mut world)?;
-    let wall_pluviation = t.elapsed().as_secs_f64();
-    let steps_pluviation = world.step;
-
     let vibration = crate::stage::Vibration {
         cycles,
         staple_model: models[1],
         ..spec.vibration
     };
-    let t = Instant::now();
-    let mut vrec = VibrationRecord::default();
-    vibration
-        .run(&mut world, &mut vrec, &[], |_, _, _| {})
-        .map_err(|f| anyhow::anyhow!("vibration: {f}"))?;
-    let wall_vibration = t.elapsed().as_secs_f64();
-    let steps_vibration = world.step - steps_pluviation;
-    let mean_t = mean_entanglement(&world, true);
-
     let mut pull = spec.pull.clone();
     pull.staple_model = models[2];
     pull.snapshots.clear();
-    let t = Instant::now();
-    let before = world.step;
-    let prec = pull.run(&mut world, |_, _| {});
-    if let Some(f) = &prec.failure {
-        anyhow::bail!("pull: {f}");
-    }
-    let wall_pull = t.elapsed().as_secs_f64();
+    let mut sink = AfterVibration { mean_t: f64::NAN };
+    let stages: [&dyn Stage; 3] = [&pluviation, &vibration, &pull];
+    let done = chain::run_chain(&mut world, &stages, &mut sink)?;
+    let packing = PluviationRecord::from_series(&done[0].record).packing_fraction;
+    let force = PullRecord::from_series(&done[2].record).force;
     Ok(ChainResult {
         models,
         seed,
-        packing_fraction: rec.packing_fraction,
-        mean_t,
-        strengths: find_peaks(&prec.force, PEAK_DROP)
+        packing_fraction: packing,
+        mean_t: sink.mean_t,
+        strengths: find_peaks(&force, PEAK_DROP)
             .iter()
             .map(|p| p.force)
             .collect(),
-        peak_force: prec.force.iter().copied().fold(0.0, f64::max),
-        wall_s: [wall_pluviation, wall_vibration, wall_pull],
-        steps: [steps_pluviation, steps_vibration, world.step - before],
+        peak_force: force.iter().copied().fold(0.0, f64::max),
+        wall_s: [done[0].wall_s, done[1].wall_s, done[2].wall_s],
+        steps: [done[0].steps, done[1].steps, done[2].steps],
     })
+}
+
+/// Takes ⟨T⟩ (reciprocal) of the bed as the vibration leaves it.
+struct AfterVibration {
+    mean_t: f64,
+}
+
+impl ChainSink for AfterVibration {
+    fn context(&mut self, _stage: &dyn Stage) -> StageContext<'_> {
+        StageContext::default()
+    }
+
+    fn finished(
+        &mut self,
+        stage: &dyn Stage,
+        world: &World,
+        _: &Series,
+        _: f64,
+    ) -> Result<(), String> {
+        if stage.name() == VibrationRecord::GROUP {
+            self.mean_t = mean_entanglement(world, true);
+        }
+        Ok(())
+    }
 }
 
 /// One configuration of a study: a pipeline with its knobs set, and the stage models.

@@ -17,17 +17,9 @@ fn write_atomic(path: &Path, body: &str) -> std::io::Result<()> {
     std::fs::rename(&tmp, path)
 }
 
-/// Writes equally long columns with a header line (`name_unit` style names).
-pub fn write_series_csv(path: &Path, columns: &[(&str, &[f64])]) -> std::io::Result<()> {
-    let rows = columns.iter().map(|c| c.1.len()).min().unwrap_or(0);
-    let mut body = columns.iter().map(|c| c.0).collect::<Vec<_>>().join(",");
-    body.push('\n');
-    for r in 0..rows {
-        let line: Vec<String> = columns.iter().map(|c| format!("{:.9e}", c.1[r])).collect();
-        body.push_str(&line.join(","));
-        body.push('\n');
-    }
-    write_atomic(path, &body)
+/// Writes CSV text (a record's, [`crate::stage::Record::csv`]) atomically.
+pub fn write_csv(path: &Path, text: &str) -> std::io::Result<()> {
+    write_atomic(path, text)
 }
 
 /// Writes one row per sphere: staple, radius, position, velocity, orientation, angular velocity (SI).

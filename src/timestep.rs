@@ -13,9 +13,7 @@ use crate::geometry::StapleShape;
 use crate::model::Model;
 use nalgebra::{UnitQuaternion, Vector3};
 
-/// Default safety fraction of the critical step: 0.25 gives 6.8e-7 s for the paper's staple,
-/// close to the paper's 2e-5·sqrt(l/g) = 7.1e-7 s (accuracy studies belong to the speed issue).
-pub const DEFAULT_SAFETY: f64 = 0.25;
+pub use crate::model::DEFAULT_SAFETY;
 
 /// Reference impact speed for the contact limit, m/s.
 pub const DEFAULT_REFERENCE_SPEED: f64 = 1.0;

@@ -31,10 +31,16 @@ pub struct StateMeta {
     pub config_hash: String,
 }
 
-/// A named group of equally long 1-D series with units.
+/// Value of the `kind` attribute that marks a root group as a stage's series.
+pub const SERIES_KIND: &str = "series";
+
+/// Series groups of files written before groups were marked.
+const LEGACY_SERIES: [&str; 3] = ["pluviation", "vibration", "pull"];
+
+/// A named group of 1-D series with units: a stage's record ([`crate::stage::Record`]).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Series {
-    /// Group name (`pluviation`, `vibration`, `pull`).
+    /// Group name: the stage's (`pluviation`, `vibration`, `pull`, …).
     pub group: String,
     /// (dataset name, units, values).
     pub columns: Vec<(String, String, Vec<f64>)>,
@@ -346,6 +352,8 @@ fn write_file(path: &Path, w: &World, meta: &StateMeta, series: &[Series]) -> hd
 
     for s in series {
         let g = f.create_group(&s.group)?;
+        // Marks the group as a stage record, so a reader keeps any stage's series.
+        attr_str(&g, "kind", SERIES_KIND)?;
         for (name, units, values) in &s.columns {
             ds1(&g, name, values, units)?;
         }
@@ -566,11 +574,15 @@ fn read_body(f: &hdf5::File) -> hdf5::Result<Body> {
     };
 
     let mut series = Vec::new();
-    for group in ["pluviation", "vibration", "pull"] {
-        if f.link_exists(group) {
-            let g = f.group(group)?;
+    for group in f.member_names()? {
+        let Ok(g) = f.group(&group) else { continue };
+        let marked = g
+            .attr("kind")
+            .and_then(|a| a.read_scalar::<VarLenUnicode>())
+            .is_ok_and(|k| k.as_str() == SERIES_KIND);
+        if marked || LEGACY_SERIES.contains(&group.as_str()) {
             let mut s = Series {
-                group: group.into(),
+                group,
                 columns: Vec::new(),
             };
             for name in g.member_names()? {

@@ -5,6 +5,8 @@
 //! the hash of the configuration that determines it (signac-style identity). Data walks one way:
 //! pipeline file → [`spec::PipelineSpec`] → [`job::Chain`]s → [`runner`] → files.
 
+pub mod execute;
+pub mod files;
 pub mod job;
 pub mod progress;
 pub mod runner;

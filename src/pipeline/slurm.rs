@@ -15,7 +15,7 @@
 use super::job::{JobGraph, StageKey};
 use super::spec::PipelineSpec;
 use crate::Model;
-use serde::{Deserialize, Serialize};
+
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -38,27 +38,7 @@ pub const TIME_FLOOR_S: f64 = 600.0;
 /// the checkpoint and requeue at each limit, s.
 pub const TIME_CAP_S: f64 = 2.0 * 86400.0;
 
-/// Per-stage resources from a pipeline file's `[slurm]` table (each overrides the estimate).
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct SlurmResources {
-    /// Partition (`--partition`).
-    pub partition: Option<String>,
-    /// Account (`--account`).
-    pub account: Option<String>,
-    /// Time limit of each pluviation task, SLURM syntax (e.g. "2:00:00").
-    pub time_pluviation: Option<String>,
-    /// Time limit of each vibration task (the task requeues itself at the limit and resumes).
-    pub time_vibration: Option<String>,
-    /// Time limit of each pull task.
-    pub time_pull: Option<String>,
-    /// Memory per task, SLURM syntax (e.g. "2G").
-    pub mem: Option<String>,
-    /// CPUs per task (the step loop uses all of them).
-    pub cpus_per_task: Option<u32>,
-    /// Seconds before the time limit at which SLURM sends SIGTERM (default 300).
-    pub signal_margin_s: Option<u32>,
-}
+pub use super::spec::SlurmResources;
 
 /// What `tangle slurm` was asked for on its command line (each overrides the pipeline file).
 #[derive(Debug, Clone, Default, PartialEq)]

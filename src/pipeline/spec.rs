@@ -209,7 +209,30 @@ pub struct PipelineSpec {
     pub checkpoint: CheckpointPolicy,
     /// Resources for `tangle slurm` (estimated from the scene where absent).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub slurm: Option<super::slurm::SlurmResources>,
+    pub slurm: Option<SlurmResources>,
+}
+
+/// Per-stage resources from a pipeline file's `[slurm]` table (each overrides the estimate of
+/// [`super::slurm::estimate`]).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SlurmResources {
+    /// Partition (`--partition`).
+    pub partition: Option<String>,
+    /// Account (`--account`).
+    pub account: Option<String>,
+    /// Time limit of each pluviation task, SLURM syntax (e.g. "2:00:00").
+    pub time_pluviation: Option<String>,
+    /// Time limit of each vibration task (the task requeues itself at the limit and resumes).
+    pub time_vibration: Option<String>,
+    /// Time limit of each pull task.
+    pub time_pull: Option<String>,
+    /// Memory per task, SLURM syntax (e.g. "2G").
+    pub mem: Option<String>,
+    /// CPUs per task (the step loop uses all of them).
+    pub cpus_per_task: Option<u32>,
+    /// Seconds before the time limit at which SLURM sends SIGTERM (default 300).
+    pub signal_margin_s: Option<u32>,
 }
 
 /// A pipeline file that cannot be used (bad input: exit code 2).

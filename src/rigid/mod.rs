@@ -20,7 +20,7 @@ mod switch;
 pub use switch::{FLEXIBLE_SKIN_DIAMETERS, RIGID_SKIN_DIAMETERS};
 
 use crate::parallel::MIN_LEN;
-use crate::world::{Particles, Staples};
+use crate::particles::{Particles, Staples};
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -134,7 +134,7 @@ impl RigidBodies {
     /// and spins become the rigid motion with the staple's momentum and angular momentum.
     pub fn from_spheres(staples: &Staples, p: &mut Particles) -> (Self, ConversionResidual) {
         let mut b = RigidBodies::default();
-        let before = crate::energy::sphere_kinetic_energy(p);
+        let before = p.kinetic_energy();
         for k in 0..staples.len() {
             let r = staples.spheres(k);
             let props = mass::mass_properties(
@@ -184,7 +184,7 @@ impl RigidBodies {
             position_max,
             velocity_rms: (sum2 / p.len().max(1) as f64).sqrt(),
             velocity_max: max,
-            kinetic_energy_lost: before - crate::energy::sphere_kinetic_energy(p),
+            kinetic_energy_lost: before - p.kinetic_energy(),
         };
         (b, residual)
     }

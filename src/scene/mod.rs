@@ -4,6 +4,7 @@ pub mod container;
 pub mod file;
 pub mod hooked_pair;
 pub mod placement;
+pub mod run;
 
 pub use container::Container;
 pub use placement::{PlacementError, random_placements};

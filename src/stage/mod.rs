@@ -1,12 +1,18 @@
-//! The protocol's stages. Each takes a world (or builds one) plus its parameters and returns the
-//! advanced world and its recorded series; no stage knows about files or grids.
+//! The protocol's stages. Each takes a world (pluviation builds one) plus its parameters and
+//! returns the advanced world and its record ([`record::Record`], declared once per stage); all
+//! run through [`run::drive`] behind the one [`Stage`] trait. No stage knows about files or grids.
 
+pub mod chain;
 pub mod pluviation;
 pub mod pull;
+pub mod record;
+pub mod run;
 pub mod settle;
 pub mod vibration;
 
 pub use pluviation::{ExplicitStaple, Pluviation, PluviationError, PluviationRecord};
 pub use pull::{Pull, PullRecord};
+pub use record::{Record, Series};
+pub use run::{Stage, StageContext, StageError, drive};
 pub use settle::Settling;
 pub use vibration::{Vibration, VibrationRecord};

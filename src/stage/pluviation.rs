@@ -1,6 +1,8 @@
 //! Pluviation: staples dropped into the container from random non-overlapping positions (or
 //! from positions the user gives) until the bed is at rest ([`super::settle::Settling`]).
 
+use super::record::{Column, Record, Series, column};
+use super::run::{Stage, StageContext, StageError};
 use super::settle::{SettleRecord, Settling, bed_height};
 use crate::boundary::Motion;
 use crate::geometry::StapleGeometry;
@@ -71,6 +73,17 @@ pub struct PluviationRecord {
     pub packing_fraction: f64,
     /// Steps taken.
     pub steps: u64,
+}
+
+impl Record for PluviationRecord {
+    const GROUP: &'static str = "pluviation";
+    const COLUMNS: &'static [Column<Self>] = &[
+        column!("time", "s", settle.time),
+        column!("kinetic_per_staple", "J", settle.kinetic_per_staple),
+        column!("bed_height", "m", settle.bed_height),
+        column!(scalar "final_bed_height", "m", bed_height),
+        column!(scalar "packing_fraction", "1", packing_fraction),
+    ];
 }
 
 /// Why a stage failed.
@@ -209,6 +222,37 @@ impl Pluviation {
             packing_fraction: solid / (c.length * c.width * height),
             steps: world.step - start,
         })
+    }
+}
+
+impl Stage for Pluviation {
+    fn name(&self) -> &'static str {
+        PluviationRecord::GROUP
+    }
+
+    fn staple_model(&self) -> StapleModel {
+        self.staple_model
+    }
+
+    fn csv(&self, record: &Series) -> String {
+        PluviationRecord::from_series(record).csv()
+    }
+
+    fn summary(&self, record: &Series) -> String {
+        let r = PluviationRecord::from_series(record);
+        format!(
+            "packing fraction {:.3}, bed height {:.2} mm",
+            r.packing_fraction,
+            r.bed_height * 1e3
+        )
+    }
+
+    fn run(&self, world: &mut World, _ctx: &mut StageContext<'_>) -> Result<Series, StageError> {
+        match self.settle(world) {
+            Ok(rec) => Ok(rec.series()),
+            Err(PluviationError::Unstable(f)) => Err(StageError::Unstable(f)),
+            Err(e) => Err(StageError::Failed(e.to_string())),
+        }
     }
 }
 

@@ -11,6 +11,8 @@
 //! energy of the pull far below the gravitational energy scale of a staple; the two sets' forces
 //! agreeing (their difference is inertia) is the check the record carries.
 
+use super::record::{Column, Record, Series, column};
+use super::run::{Stage, StageContext, StageError};
 use super::settle::{SettleRecord, Settling};
 use crate::analysis::force_chains::tensile_backbone_forces;
 use crate::analysis::tracking::EntanglementTrack;
@@ -128,6 +130,35 @@ pub struct PullRecord {
     /// The numerical failure that stopped the pull early, if any (the world holds that state).
     #[serde(skip)]
     pub failure: Option<crate::watch::Failure>,
+}
+
+impl Record for PullRecord {
+    const GROUP: &'static str = "pull";
+    const COLUMNS: &'static [Column<Self>] = &[
+        column!("time", "s", time),
+        column!("extension", "m", extension),
+        column!("extension_ratio", "1", extension_ratio),
+        column!("force_left", "N", force_left),
+        column!("force_right", "N", force_right),
+        column!("force", "N", force),
+        column!("force_instant", "N", force_instant),
+        column!(scalar "separation", "m", separation),
+        column!(scalar "speed", "m/s", speed),
+        column!(scalar "max_force_sample", "1", max_force_sample),
+        column!("tension_at_max_force", "N", tension_at_max_force),
+    ];
+
+    fn extra_columns(&self) -> Vec<(String, String, Vec<f64>)> {
+        self.entanglement.columns("extension_ratio")
+    }
+
+    fn read_extra(&mut self, s: &Series) {
+        self.entanglement = EntanglementTrack::from_columns(
+            |n| s.column(n).map(<[f64]>::to_vec),
+            "extension_ratio",
+        )
+        .unwrap_or_default();
+    }
 }
 
 impl Pull {
@@ -274,5 +305,46 @@ impl Pull {
             sample += 1;
         }
         rec
+    }
+}
+
+impl Stage for Pull {
+    fn name(&self) -> &'static str {
+        PullRecord::GROUP
+    }
+
+    fn staple_model(&self) -> StapleModel {
+        self.staple_model
+    }
+
+    fn csv(&self, record: &Series) -> String {
+        PullRecord::from_series(record).csv()
+    }
+
+    fn summary(&self, record: &Series) -> String {
+        let r = PullRecord::from_series(record);
+        format!(
+            "L = {:.1} mm, speed {:.2e} m/s, to u/L = {:.3}: peak force {:.3e} N",
+            r.separation * 1e3,
+            r.speed,
+            r.extension_ratio.last().copied().unwrap_or(0.0),
+            r.force.iter().copied().fold(0.0, f64::max)
+        )
+    }
+
+    /// Hands the state out at its own `snapshots` (u/L); reports progress in u/L at every
+    /// sample.
+    fn run(&self, world: &mut World, ctx: &mut StageContext<'_>) -> Result<Series, StageError> {
+        let ctx = std::cell::RefCell::new(ctx);
+        let total = self.max_extension_ratio;
+        let mut rec = self.run_with_progress(
+            world,
+            |ratio, w| ctx.borrow_mut().stop(ratio, w, None),
+            |ratio| ctx.borrow_mut().progress(ratio, total),
+        );
+        match rec.failure.take() {
+            Some(f) => Err(StageError::Unstable(Box::new(f))),
+            None => Ok(rec.series()),
+        }
     }
 }

@@ -8,6 +8,8 @@
 //! the bottom (Γ > 1) and the tests check that nothing rises above the rim.
 //! Cycle k ends at t₀ + k/f; the stage can hand the state out at any list of cycle counts.
 
+use super::record::{Column, Record, Series, column};
+use super::run::{Stage, StageContext, StageError};
 use super::settle::{bed_height, kinetic_per_staple};
 use crate::analysis::tracking::EntanglementTrack;
 use crate::boundary::Motion;
@@ -88,6 +90,28 @@ pub struct VibrationRecord {
     pub gamma: f64,
     /// Entanglement partners every `track_every` cycles (progress in cycles).
     pub entanglement: EntanglementTrack,
+}
+
+impl Record for VibrationRecord {
+    const GROUP: &'static str = "vibration";
+    const COLUMNS: &'static [Column<Self>] = &[
+        column!("time", "s", time),
+        column!("cycle", "1", cycle),
+        column!("container_z", "m", container_z),
+        column!("kinetic_per_staple", "J", kinetic_per_staple),
+        column!("bed_height", "m", bed_height),
+        column!("top", "m", top),
+    ];
+
+    fn extra_columns(&self) -> Vec<(String, String, Vec<f64>)> {
+        self.entanglement.columns("cycle")
+    }
+
+    fn read_extra(&mut self, s: &Series) {
+        self.entanglement =
+            EntanglementTrack::from_columns(|n| s.column(n).map(<[f64]>::to_vec), "cycle")
+                .unwrap_or_default();
+    }
 }
 
 impl Vibration {
@@ -205,5 +229,52 @@ impl Vibration {
             }
         }
         Ok(true)
+    }
+}
+
+impl Stage for Vibration {
+    fn name(&self) -> &'static str {
+        VibrationRecord::GROUP
+    }
+
+    fn staple_model(&self) -> StapleModel {
+        self.staple_model
+    }
+
+    fn csv(&self, record: &Series) -> String {
+        VibrationRecord::from_series(record).csv()
+    }
+
+    fn summary(&self, record: &Series) -> String {
+        let r = VibrationRecord::from_series(record);
+        format!(
+            "{:.0} cycles at {} Hz, bed height {:.2} mm",
+            r.cycle.last().copied().unwrap_or(0.0),
+            self.frequency,
+            r.bed_height.last().copied().unwrap_or(f64::NAN) * 1e3
+        )
+    }
+
+    /// Hands the state and record out at the cycle counts in `ctx.stops`; reports progress in
+    /// cycles at every cycle end.
+    fn run(&self, world: &mut World, ctx: &mut StageContext<'_>) -> Result<Series, StageError> {
+        let mut rec = ctx
+            .resume
+            .take()
+            .map(|s| VibrationRecord::from_series(&s))
+            .unwrap_or_default();
+        let every: Vec<u64> = (0..=self.cycles).collect();
+        let total = self.cycles as f64;
+        let done = self.run(world, &mut rec, &every, |k, w, rec| {
+            if ctx.is_stop(k as f64) {
+                ctx.stop(k as f64, w, Some(&rec.series()));
+            }
+            ctx.progress(k as f64, total);
+        });
+        match done {
+            Ok(true) => Ok(rec.series()),
+            Ok(false) => Err(StageError::Interrupted(rec.series())),
+            Err(f) => Err(StageError::Unstable(Box::new(f))),
+        }
     }
 }

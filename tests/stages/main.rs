@@ -5,4 +5,5 @@ mod hooking;
 mod hostile;
 mod pluviation;
 mod pull;
+mod toy;
 mod vibration;

@@ -1,0 +1,260 @@
+//! One job of the pipeline: the stage's input state read from its file, the stage run through
+//! [`crate::stage::drive`], its states written where the job graph says, with the meta data and
+//! hash that make them count as done.
+
+use super::files::{FileStatus, probe};
+use super::job::Chain;
+use super::progress::Progress;
+use super::spec::CheckpointPolicy;
+use crate::checkpoint::{CheckpointError, StateMeta, read_state, write_diagnostic, write_state};
+use crate::stage::{PluviationRecord, PullRecord, Record, Stage, StageContext, StageError, drive};
+use crate::{Model, World};
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Why one job did not complete.
+#[derive(Debug)]
+pub enum Stop {
+    /// It failed (the message says why and where a failing state was saved).
+    Failed(String),
+    /// A stop was requested; what it had done is checkpointed.
+    Interrupted,
+}
+
+impl From<String> for Stop {
+    fn from(e: String) -> Self {
+        Stop::Failed(e)
+    }
+}
+
+fn ckerr(e: CheckpointError) -> String {
+    e.to_string()
+}
+
+fn meta(chain: &Chain, stage: &str, cycles: u64, ratio: f64, hash: String) -> StateMeta {
+    StateMeta {
+        stage: stage.into(),
+        theta_deg: chain.theta_deg,
+        seed: chain.seed,
+        cycles,
+        extension_ratio: ratio,
+        config: chain.config_json(),
+        config_hash: hash,
+    }
+}
+
+/// Saves the state a numerical failure left as `<chain>/failure_<stage>.h5` and returns the
+/// failure message naming it.
+fn diagnose(chain: &Chain, stage: &str, world: &World, n: u64, failure: &str) -> Stop {
+    let path = chain.dir.join(format!("failure_{stage}.h5"));
+    let m = meta(chain, "diagnostic", n, 0.0, String::new());
+    let saved = match write_diagnostic(&path, world, &m, failure) {
+        Ok(()) => format!("the failing state is in {}", path.display()),
+        Err(e) => format!("the failing state could not be saved: {e}"),
+    };
+    Stop::Failed(format!("{failure}; {saved}"))
+}
+
+fn say(progress: &Progress, chain: &Chain, msg: &str) {
+    progress.line(&format!("[{}] {msg}", chain.label()));
+}
+
+/// A stage error as the job's stop: an unstable run leaves a diagnosis named `stage`.
+fn stopped(chain: &Chain, stage: &str, world: &World, n: u64, e: StageError) -> Stop {
+    match e {
+        StageError::Unstable(f) => diagnose(chain, stage, world, n, &format!("{stage}: {f}")),
+        StageError::Interrupted(_) => Stop::Interrupted,
+        StageError::Failed(e) => Stop::Failed(e),
+    }
+}
+
+/// Builds and pluviates the chain's bed into `pluviation.h5`.
+pub fn pluviation(chain: &Chain, progress: &Progress) -> Result<(), Stop> {
+    let bar = progress.job(chain.label(), "stage", 1);
+    let t = Instant::now();
+    let model = Model::new(chain.model, chain.pluviation.staple).map_err(|e| e.to_string())?;
+    let mut world = chain.pluviation.build(model).map_err(|e| e.to_string())?;
+    say(
+        progress,
+        chain,
+        &format!(
+            "pluviation: {} staples, {} spheres",
+            world.staples.len(),
+            world.particles.len()
+        ),
+    );
+    let mut ctx = StageContext::default().with_messages(|m| say(progress, chain, m));
+    let series = drive(&chain.pluviation, &mut world, &mut ctx)
+        .map_err(|e| stopped(chain, "pluviation", &world, 0, e))?;
+    let m = meta(chain, "pluviation", 0, 0.0, chain.pluviation_hash());
+    write_state(&chain.pluviation_file(), &world, &m, &[series.clone()]).map_err(ckerr)?;
+    let rec = PluviationRecord::from_series(&series);
+    say(
+        progress,
+        chain,
+        &format!(
+            "pluviation done in {:.1} s: packing fraction {:.3}, bed height {:.2} mm",
+            t.elapsed().as_secs_f64(),
+            rec.packing_fraction,
+            rec.bed_height * 1e3
+        ),
+    );
+    bar.done();
+    Ok(())
+}
+
+/// Vibrates the chain from its most advanced valid state, writing each missing kept N and a
+/// checkpoint on `policy`; a stop request saves a checkpoint.
+pub fn vibration(
+    chain: &Chain,
+    policy: &CheckpointPolicy,
+    progress: &Progress,
+) -> Result<(), Stop> {
+    let _saves_on_stop = crate::interrupt::Checkpointing::enter();
+    let hash = chain.vibration_hash();
+    let todo: Vec<u64> = chain
+        .cycles
+        .iter()
+        .copied()
+        .filter(|&n| probe(&chain.vibration_file(n), &hash) == FileStatus::Missing)
+        .collect();
+    // Start from the most advanced valid state not past the first missing N: the checkpoint (if
+    // before it: it may lie mid-cycle), a kept N, or the pluviation (states are deterministic, so
+    // starting earlier reproduces the later ones bit for bit).
+    let first_missing = todo.first().copied().unwrap_or(u64::MAX);
+    let mut start: (u64, PathBuf) = (0, chain.pluviation_file());
+    for p in chain.cycles.iter().map(|&n| chain.vibration_file(n)) {
+        if let FileStatus::Valid(m) = probe(&p, &hash) {
+            if m.cycles >= start.0 && m.cycles <= first_missing {
+                start = (m.cycles, p);
+            }
+        }
+    }
+    if let FileStatus::Valid(m) = probe(&chain.vibration_checkpoint(), &hash) {
+        if m.cycles >= start.0 && m.cycles < first_missing {
+            start = (m.cycles, chain.vibration_checkpoint());
+        }
+    }
+    let file = read_state(&start.1).map_err(ckerr)?;
+    let mut world = file.world;
+    let max = chain.vibration.cycles;
+    say(
+        progress,
+        chain,
+        &format!(
+            "vibration: from cycle {} ({}) to {max}",
+            start.0,
+            start.1.display()
+        ),
+    );
+    let t = Instant::now();
+    let mut last_ck = Instant::now();
+    let bar = std::cell::RefCell::new(progress.job(chain.label(), "cycles", max - start.0));
+    let stops: Vec<f64> = (start.0..=max).map(|k| k as f64).collect();
+    let resume = file
+        .series
+        .into_iter()
+        .find(|s| s.group == chain.vibration.name());
+    let mut ctx = StageContext::default()
+        .resuming(resume)
+        .with_messages(|m| say(progress, chain, m))
+        .with_stops(stops, |at, w, series| {
+            let k = at.round() as u64;
+            let series = [series.cloned().unwrap_or_default()];
+            if todo.contains(&k) {
+                let m = meta(chain, "vibration", k, 0.0, hash.clone());
+                write_state(&chain.vibration_file(k), w, &m, &series).map_err(ckerr)?;
+            }
+            let due = k > start.0
+                && (k % policy.every_cycles == 0
+                    || last_ck.elapsed().as_secs_f64() > policy.every_seconds);
+            if due && k < max {
+                let m = meta(chain, "vibration_checkpoint", k, 0.0, hash.clone());
+                write_state(&chain.vibration_checkpoint(), w, &m, &series).map_err(ckerr)?;
+                last_ck = Instant::now();
+            }
+            let eta = if k > start.0 {
+                t.elapsed().as_secs_f64() / (k - start.0) as f64 * (max - k) as f64
+            } else {
+                f64::NAN
+            };
+            bar.borrow_mut().set(
+                k - start.0,
+                &format!("vibration: cycle {k}/{max}, ETA {eta:.0} s"),
+            );
+            Ok(())
+        });
+    match drive(&chain.vibration, &mut world, &mut ctx) {
+        Ok(_) => {}
+        Err(StageError::Interrupted(series)) => {
+            drop(ctx);
+            let k = chain.vibration.cycles_done(&world);
+            let m = meta(chain, "vibration_checkpoint", k, 0.0, hash);
+            write_state(&chain.vibration_checkpoint(), &world, &m, &[series.clone()])
+                .map_err(ckerr)?;
+            let at = series
+                .column("cycle")
+                .and_then(|c| c.last().copied())
+                .unwrap_or(k as f64);
+            say(
+                progress,
+                chain,
+                &format!(
+                    "vibration: stop requested; checkpoint at cycle {at:.3} in {}",
+                    chain.vibration_checkpoint().display()
+                ),
+            );
+            return Err(Stop::Interrupted);
+        }
+        Err(e) => {
+            drop(ctx);
+            let k = chain.vibration.cycles_done(&world);
+            return Err(stopped(chain, "vibration", &world, k, e));
+        }
+    }
+    drop(ctx);
+    bar.into_inner().done();
+    let _ = std::fs::remove_file(chain.vibration_checkpoint());
+    Ok(())
+}
+
+/// Pulls the state after `n` cycles into `pull_N<n>.h5`, with its snapshots.
+pub fn pull(chain: &Chain, n: u64, progress: &Progress) -> Result<(), Stop> {
+    let t = Instant::now();
+    let file = read_state(&chain.vibration_file(n)).map_err(ckerr)?;
+    let mut world: World = file.world;
+    let hash = chain.pull_hash();
+    say(progress, chain, &format!("pull from N = {n}"));
+    let total = (chain.pull.max_extension_ratio * 1000.0).round() as u64;
+    let mut bar = progress.job(chain.label(), "u/L x 1e-3", total);
+    let mut ctx = StageContext::default()
+        .with_messages(|m| say(progress, chain, m))
+        .with_stops(Vec::new(), |ratio, w, _| {
+            let m = meta(chain, "pull_snapshot", n, ratio, hash.clone());
+            write_state(&chain.pull_snapshot_file(n, ratio), w, &m, &[]).map_err(ckerr)
+        })
+        .with_progress(|r, _| {
+            bar.set(
+                (r * 1000.0).round() as u64,
+                &format!("pull from N = {n}: u/L = {r:.3}"),
+            )
+        });
+    let result = drive(&chain.pull, &mut world, &mut ctx);
+    drop(ctx);
+    bar.done();
+    let series = result.map_err(|e| stopped(chain, &format!("pull_N{n}"), &world, n, e))?;
+    let rec = PullRecord::from_series(&series);
+    let ratio = rec.extension_ratio.last().copied().unwrap_or(0.0);
+    let m = meta(chain, "pull", n, ratio, hash);
+    write_state(&chain.pull_file(n), &world, &m, &[series]).map_err(ckerr)?;
+    let fmax = rec.force.iter().cloned().fold(0.0, f64::max);
+    say(
+        progress,
+        chain,
+        &format!(
+            "pull from N = {n} done in {:.1} s: peak force {fmax:.3e} N",
+            t.elapsed().as_secs_f64()
+        ),
+    );
+    Ok(())
+}
