@@ -50,7 +50,7 @@ fn shake(world: &mut World) {
     for b in world
         .boundaries
         .iter_mut()
-        .filter(|b| crate::scene::Container::NAMES.contains(&b.name.as_str()))
+        .filter(|b| b.role.is_container())
     {
         b.motion = motion;
     }

@@ -11,6 +11,7 @@ use crate::bond::{Bond, BondKinematics};
 use crate::contact::{PairEffective, hertz};
 use crate::geometry::StapleShape;
 use crate::model::Model;
+use crate::rigid::StapleModel;
 use nalgebra::{UnitQuaternion, Vector3};
 
 pub use crate::model::DEFAULT_SAFETY;
@@ -18,10 +19,21 @@ pub use crate::model::DEFAULT_SAFETY;
 /// Reference impact speed for the contact limit, m/s.
 pub const DEFAULT_REFERENCE_SPEED: f64 = 1.0;
 
-/// The time step for staples of `shapes`: the model's `time_step_fraction` (default
-/// [`DEFAULT_SAFETY`]) × the critical step, s.
-pub fn default_dt(model: &Model, shapes: &[StapleShape]) -> f64 {
-    model.params.time_step_fraction * limits(model, shapes, DEFAULT_REFERENCE_SPEED).critical()
+/// The critical step of staples of `shapes` on `staple_model`, s: rigid staples have no bond
+/// modes, so only the contact limit binds them; flexible ones take the smaller of the two.
+pub fn critical_dt(model: &Model, shapes: &[StapleShape], staple_model: StapleModel) -> f64 {
+    let l = limits(model, shapes, DEFAULT_REFERENCE_SPEED);
+    match staple_model {
+        StapleModel::Rigid => l.contact,
+        StapleModel::Flexible => l.critical(),
+    }
+}
+
+/// The time step of staples of `shapes` on `staple_model`: the model's `time_step_fraction`
+/// (default [`DEFAULT_SAFETY`]) × [`critical_dt`], s. Every stage, the staple-model switch and
+/// the SLURM estimate take their step from here.
+pub fn dt_for(model: &Model, shapes: &[StapleShape], staple_model: StapleModel) -> f64 {
+    model.params.time_step_fraction * critical_dt(model, shapes, staple_model)
 }
 
 /// The time-step limits of a model, s.

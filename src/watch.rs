@@ -137,12 +137,11 @@ impl Watch {
             critical_dt: if world.staples.shapes.is_empty() {
                 f64::INFINITY
             } else {
-                crate::timestep::limits(
+                crate::timestep::critical_dt(
                     &world.model,
                     &world.staples.shapes,
-                    crate::timestep::DEFAULT_REFERENCE_SPEED,
+                    world.staple_model(),
                 )
-                .critical()
             },
         }
     }

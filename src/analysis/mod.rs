@@ -1,12 +1,16 @@
 //! Analysis of stored states and force curves (paper sections II–III): strength statistics,
 //! entanglement from nets, entanglement rates and force chains.
 
+mod collected;
 pub mod commands;
 pub mod entanglement;
 pub mod figures;
 pub mod fits;
 pub mod force_chains;
+pub mod options;
 pub mod peaks;
 pub mod rates;
 pub mod report;
+mod summary;
+mod tables;
 pub mod tracking;

@@ -1,15 +1,17 @@
 //! `tangle analyze DIR`: strength statistics, entanglement, rates and force chains of a run
 //! folder, written as CSV tables and `summary.md` under `DIR/analysis/`.
 
+use super::collected::{Collected, StrengthRow, theta_color};
 use super::entanglement::{NetKind, mean_count, partners_with};
-use super::figures::{BLUE, Curve, Plot, RED, save};
-use super::fits::{Law, fit_all};
+use super::figures::Curve;
+use super::fits::fit_all;
 use super::force_chains::{chain_members, tensile_backbone_forces};
 use super::peaks::PeakRule;
 use super::rates::Rates;
+use super::summary::{cdf_figure, figures_of, summary_text};
+use super::tables::{files, write, write_h5};
 use super::tracking::EntanglementTrack;
 use crate::checkpoint::{Series, StateFile, read_state};
-use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -19,114 +21,7 @@ pub const PEAK_DROP: f64 = super::peaks::DEFAULT_DROP;
 /// Fraction of the load the force chain carries (paper: 75 %).
 pub const CHAIN_FRACTION: f64 = 0.75;
 
-fn files(dir: &Path, prefix: &str) -> Vec<PathBuf> {
-    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
-        .map(|r| r.filter_map(|e| e.ok().map(|e| e.path())).collect())
-        .unwrap_or_default();
-    v.retain(|p| {
-        p.file_name().is_some_and(|n| {
-            let n = n.to_string_lossy();
-            crate::pipeline::job::is_state_file(&n) && n.starts_with(prefix)
-        })
-    });
-    v.sort();
-    v
-}
-
-fn write(path: &Path, text: &str) -> anyhow::Result<()> {
-    let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, text)?;
-    std::fs::rename(&tmp, path)?;
-    Ok(())
-}
-
-/// Units of an analysis column, from its name.
-fn column_units(name: &str) -> &'static str {
-    match name {
-        n if n.ends_with("_N") => "N",
-        n if n.ends_with("_deg") => "deg",
-        "extension_ratio" | "r_squared" | "count" | "cycles" | "seed" | "staple" => "1",
-        n if n.starts_with("mean_T") => "1",
-        "formed_rate" | "lost_rate" | "net_rate" => "1/cycle (vibration) or 1/(u/L) (pull)",
-        "rate_interval" | "at" => "cycles (vibration) or u/L (pull)",
-        "param1" | "param2" => {
-            "law-dependent: weibull k (1), λ (N); normal μ, σ (N); lognormal μ, σ of ln(F/N); exponential rate (1/N)"
-        }
-        _ => "1",
-    }
-}
-
-/// Writes CSV tables into one HDF5 file, a group per table and a dataset per column (numbers as
-/// float64, text columns as strings), each with a `units` attribute.
-fn write_h5(path: &Path, tables: &[(&str, &str)]) -> anyhow::Result<()> {
-    use hdf5::types::VarLenUnicode;
-    let tmp = path.with_extension("h5.tmp");
-    {
-        let f = hdf5::File::create(&tmp)?;
-        f.new_attr::<u32>()
-            .create("schema_version")?
-            .write_scalar(&crate::checkpoint::SCHEMA_VERSION)?;
-        for (group, csv) in tables {
-            let g = f.create_group(group)?;
-            let mut lines = csv.lines();
-            let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
-            let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
-            for (c, name) in header.iter().enumerate() {
-                let cells: Vec<&str> = rows
-                    .iter()
-                    .map(|r| r.get(c).copied().unwrap_or(""))
-                    .collect();
-                let numbers: Option<Vec<f64>> =
-                    cells.iter().map(|x| x.parse::<f64>().ok()).collect();
-                let ds = match numbers {
-                    Some(v) => g
-                        .new_dataset_builder()
-                        .with_data(&ndarray::Array1::from(v))
-                        .create(*name)?,
-                    None => {
-                        let v: Vec<VarLenUnicode> = cells
-                            .iter()
-                            .map(|x| x.parse().unwrap_or_default())
-                            .collect();
-                        g.new_dataset_builder()
-                            .with_data(&ndarray::Array1::from(v))
-                            .create(*name)?
-                    }
-                };
-                let u: VarLenUnicode = column_units(name).parse().unwrap_or_default();
-                ds.new_attr::<VarLenUnicode>()
-                    .create("units")?
-                    .write_scalar(&u)?;
-            }
-        }
-    }
-    std::fs::rename(&tmp, path)?;
-    Ok(())
-}
-
-/// How `tangle analyze` counts entanglement and strength.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct AnalysisOptions {
-    /// Reciprocal engagement (the paper's) or one-way.
-    pub reciprocal: bool,
-    /// The nets whose ⟨T⟩ fills the `mean_T` column and the figures (both kinds are tabled).
-    pub nets: NetKind,
-    /// Relative drop of a force peak (paper: 0.1).
-    pub peak_drop: f64,
-    /// Absolute floor of a force peak, in staple weights m·g.
-    pub floor_weights: f64,
-}
-
-impl Default for AnalysisOptions {
-    fn default() -> Self {
-        Self {
-            reciprocal: true,
-            nets: NetKind::default(),
-            peak_drop: PEAK_DROP,
-            floor_weights: super::peaks::FLOOR_STAPLE_WEIGHTS,
-        }
-    }
-}
+pub use super::options::AnalysisOptions;
 
 /// Analyses every chain folder under `dir` with the default options; returns `summary.md`'s path.
 pub fn analyze(dir: &Path) -> anyhow::Result<PathBuf> {
@@ -186,47 +81,6 @@ fn window_rates(track: Option<&EntanglementTrack>, prev: Option<f64>, to: f64) -
 
 fn rate_cells(r: &Rates, interval: f64) -> String {
     format!("{interval},{:.6},{:.6},{:.6}", r.formed, r.lost, r.net)
-}
-
-/// Row of the strength summary: statistics of the pooled strengths of one (θ, N).
-struct StrengthRow {
-    theta: String,
-    cycles: u64,
-    count: usize,
-    mean_ln: f64,
-    sd_ln: f64,
-    ln_el2: f64,
-    fits: Vec<super::fits::Fit>,
-}
-
-/// Tables and figures that `analyze_options` accumulates over the chains.
-#[derive(Default)]
-struct Collected {
-    strengths: String,
-    entanglement: String,
-    rates: String,
-    chains: String,
-    chain_sizes: String,
-    pooled: BTreeMap<(String, u64), Vec<f64>>,
-    el2: BTreeMap<(String, u64), f64>,
-    /// (θ, N) → ⟨T⟩ per seed, both nets, after vibration.
-    t_by_config: BTreeMap<(String, u64), Vec<[f64; 2]>>,
-    force_curves: BTreeMap<String, Vec<Curve>>,
-    /// label → (θ, rows of (N, ⟨T⟩, formed, lost, net)).
-    t_vs_n: BTreeMap<String, (String, Vec<[f64; 5]>)>,
-    /// label → (θ, rows of (u/L, ⟨T⟩)).
-    t_vs_u: BTreeMap<String, (String, Vec<(f64, f64)>)>,
-    /// label → (θ, rows of (u/L, formed, lost)).
-    rates_vs_u: BTreeMap<String, (String, Vec<[f64; 3]>)>,
-}
-
-/// The paper's colour of a crown–leg angle (a palette index), if it has one.
-fn theta_color(theta: &str) -> Option<usize> {
-    match theta {
-        "90" => Some(BLUE),
-        "20" => Some(RED),
-        _ => None,
-    }
 }
 
 /// Vibration states of one chain: ⟨T⟩ (both nets) against N and the fixed-interval rates.
@@ -467,11 +321,6 @@ pub fn log_moments(values: &[f64]) -> (f64, f64) {
     (mean, sd)
 }
 
-/// The symmetric-log coordinate of a cycle count: log₁₀(1 + N), so N = 0 sits at 0.
-fn symlog(n: f64) -> f64 {
-    n.signum() * n.abs().ln_1p() / std::f64::consts::LN_10
-}
-
 /// The further grid axes' values of a chain folder (`key=value`, axis order), as its stored
 /// configuration records them; empty for a grid of θ, N and seed only.
 fn stored_point(chain: &Path) -> anyhow::Result<String> {
@@ -600,266 +449,6 @@ fn fits_table(rows: &[StrengthRow]) -> anyhow::Result<String> {
     Ok(csv)
 }
 
-fn cdf_figure(c: &Collected, row: &StrengthRow, figures: &Path) -> anyhow::Result<()> {
-    if row.fits.is_empty() {
-        return Ok(());
-    }
-    let values = &c.pooled[&(row.theta.clone(), row.cycles)];
-    let (x, p) = super::fits::empirical_cdf(values);
-    let mut curves = vec![Curve {
-        label: "empirical".into(),
-        points: x.iter().copied().zip(p.iter().copied()).collect(),
-        markers: true,
-        ..Curve::default()
-    }];
-    let (lo, hi) = (x[0], x[x.len() - 1]);
-    for fit in &row.fits {
-        let pts = (0..=100)
-            .map(|k| lo + (hi - lo) * k as f64 / 100.0)
-            .map(|v| (v, fit.law.cdf(&fit.params, v)))
-            .collect();
-        curves.push(Curve {
-            label: format!("{} (R² = {:.3})", fit.law.name(), fit.r_squared),
-            points: pts,
-            ..Curve::default()
-        });
-    }
-    save(
-        &Plot {
-            title: format!("CDF of strengths, θ = {}°, N = {}", row.theta, row.cycles),
-            x_label: "peak force F_s (N)".into(),
-            y_label: "cumulative probability P(F_s)".into(),
-            curves,
-            y_range: Some((0.0, 1.0)),
-        },
-        &figures.join(format!("cdf_theta{}_N{}", row.theta, row.cycles)),
-    )
-}
-
-fn summary_text(
-    c: &Collected,
-    rows: &[StrengthRow],
-    o: &AnalysisOptions,
-) -> anyhow::Result<String> {
-    let mut s = format!(
-        "# tangle analysis\n\n## Strength\n\nStrength values: force peaks followed by a drop of more than \
-         {:.0} %, re-armed only after a rise of that fraction from the trough, and at least 5 % of the \
-         curve's maximum and {} staple weights (`src/analysis/peaks.rs`); forces are means over each \
-         sampling interval. Pooled over seeds per configuration, F_s in N. ⟨ln F_s⟩ and σ are the \
-         moments of ln F_s; μ_LN and σ_LN are the log-normal least-squares fit to the CDF; E·l² \
-         normalises. R² of each law against the empirical CDF (the best in bold).\n\n\
-         | θ (°) | N | peaks | ⟨ln F_s⟩ | σ(ln F_s) | ⟨ln(F_s/E·l²)⟩ | μ_LN | σ_LN | R² log-normal | R² Weibull | R² normal | R² exponential |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|---|\n",
-        100.0 * o.peak_drop,
-        o.floor_weights
-    );
-    for row in rows {
-        if row.count == 0 {
-            writeln!(
-                s,
-                "| {} | {} | 0 | — | — | — | — | — | — | — | — | — |",
-                row.theta, row.cycles
-            )?;
-            continue;
-        }
-        let best = row.fits.first().map(|f| f.law);
-        let r2 = |law: Law| {
-            row.fits
-                .iter()
-                .find(|f| f.law == law)
-                .map_or("—".to_string(), |f| {
-                    if Some(law) == best {
-                        format!("**{:.4}**", f.r_squared)
-                    } else {
-                        format!("{:.4}", f.r_squared)
-                    }
-                })
-        };
-        let ln = row.fits.iter().find(|f| f.law == Law::LogNormal);
-        let (mu, sigma) = ln.map_or(("—".into(), "—".into()), |f| {
-            (format!("{:.4}", f.params[0]), format!("{:.4}", f.params[1]))
-        });
-        writeln!(
-            s,
-            "| {} | {} | {} | {:.4} | {:.4} | {:.4} | {mu} | {sigma} | {} | {} | {} | {} |",
-            row.theta,
-            row.cycles,
-            row.count,
-            row.mean_ln,
-            row.sd_ln,
-            row.mean_ln - row.ln_el2,
-            r2(Law::LogNormal),
-            r2(Law::Weibull),
-            r2(Law::Normal),
-            r2(Law::Exponential)
-        )?;
-    }
-    if rows.is_empty() {
-        s.push_str("| — | — | 0 | — | — | — | — | — | — | — | — | — |\n");
-    }
-    s.push_str(&format!(
-        "\n## Entanglement after vibration\n\n⟨T⟩ per staple ({} engagement), mean over seeds, with both \
-         net definitions (`src/analysis/entanglement.rs`): half-U (the U split at the crown's midpoint, \
-         closed at each tip's depth) and per-leg (closed by the line from the tip to the crown's \
-         midpoint).\n\n| θ (°) | N | seeds | ⟨T⟩ half-U | ⟨T⟩ per-leg |\n|---|---|---|---|---|\n",
-        if o.reciprocal { "reciprocal" } else { "one-way" }
-    ));
-    for ((theta, n), ts) in &c.t_by_config {
-        let m = ts.len() as f64;
-        let (a, b) = ts.iter().fold((0.0, 0.0), |(a, b), t| (a + t[0], b + t[1]));
-        writeln!(
-            s,
-            "| {theta} | {n} | {} | {:.3} | {:.3} |",
-            ts.len(),
-            a / m,
-            b / m
-        )?;
-    }
-    s.push_str(
-        "\nTables: `strengths.csv` (every peak and its minimum), `fits.csv` (Weibull k, λ; normal μ, σ; \
-         log-normal μ, σ; exponential rate; R²), `entanglement.csv` (⟨T⟩ at each stored state with both nets, \
-         and the rates over the fixed-interval record since the previous stored state: NaN where undefined), \
-         `rates.csv` (every fixed-interval record of the stages: per cycle, or per unit u/L), \
-         `force_chains.csv` (per staple: backbone tension at the pull's force maximum and at each snapshot, \
-         and membership of the 75 % chain), `force_chain_sizes.csv`. Figures (PNG and SVG) in `figures/`: \
-         force–extension curves, strength CDFs with the four fits, strength against N, ⟨T⟩ against N and u/L, \
-         and the rates against N and u/L. N axes are log₁₀(1 + N), so N = 0 is on them.\n",
-    );
-    Ok(s)
-}
-
-fn figures_of(
-    c: &Collected,
-    rows: &[StrengthRow],
-    o: &AnalysisOptions,
-    figures: &Path,
-) -> anyhow::Result<()> {
-    for (theta, curves) in &c.force_curves {
-        save(
-            &Plot {
-                title: format!("Force–extension, θ = {theta}°"),
-                x_label: "normalised extension u/L".into(),
-                y_label: "bundle force F (N)".into(),
-                curves: curves.clone(),
-                y_range: None,
-            },
-            &figures.join(format!("force_extension_theta{theta}")),
-        )?;
-    }
-    let mut by_theta: BTreeMap<&str, (Vec<(f64, f64)>, Vec<f64>)> = BTreeMap::new();
-    for row in rows.iter().filter(|r| r.count > 0) {
-        let e = by_theta.entry(&row.theta).or_default();
-        e.0.push((symlog(row.cycles as f64), row.mean_ln - row.ln_el2));
-        e.1.push(row.sd_ln);
-    }
-    let curves = by_theta
-        .into_iter()
-        .map(|(theta, (pts, sd))| Curve {
-            label: format!("θ = {theta}°"),
-            points: pts,
-            markers: true,
-            error: Some(sd),
-            color: theta_color(theta),
-        })
-        .collect();
-    let n_axis = "vibration cycles, log₁₀(1 + N)";
-    save(
-        &Plot {
-            title: "Strength against vibration: moments of ln F_s (mean ± σ)".into(),
-            x_label: n_axis.into(),
-            y_label: "⟨ln(F_s / E·l²)⟩".into(),
-            curves,
-            y_range: None,
-        },
-        &figures.join("strength_vs_N"),
-    )?;
-    let by_n = |f: fn(&[f64; 5]) -> f64, name: &str| -> Vec<Curve> {
-        c.t_vs_n
-            .iter()
-            .map(|(k, (theta, rows))| Curve {
-                label: if name.is_empty() {
-                    k.clone()
-                } else {
-                    format!("{name}, {k}")
-                },
-                points: rows
-                    .iter()
-                    .filter(|r| f(r).is_finite())
-                    .map(|r| (symlog(r[0]), f(r)))
-                    .collect(),
-                markers: true,
-                color: theta_color(theta),
-                ..Curve::default()
-            })
-            .collect()
-    };
-    save(
-        &Plot {
-            title: format!("Entanglement against vibration ({} nets)", o.nets.name()),
-            x_label: n_axis.into(),
-            y_label: "⟨T⟩ (entanglements per staple)".into(),
-            curves: by_n(|r| r[1], ""),
-            y_range: None,
-        },
-        &figures.join("entanglement_vs_N"),
-    )?;
-    let mut rate_curves = by_n(|r| r[2], "formed");
-    rate_curves.extend(by_n(|r| r[3], "lost"));
-    save(
-        &Plot {
-            title: "Entanglement rates against vibration (fixed-interval record)".into(),
-            x_label: n_axis.into(),
-            y_label: "rate (per staple per cycle)".into(),
-            curves: rate_curves,
-            y_range: None,
-        },
-        &figures.join("rates_vs_N"),
-    )?;
-    let curves = c
-        .t_vs_u
-        .iter()
-        .map(|(k, (theta, pts))| Curve {
-            label: k.clone(),
-            points: pts.clone(),
-            markers: true,
-            color: theta_color(theta),
-            ..Curve::default()
-        })
-        .collect();
-    save(
-        &Plot {
-            title: "Entanglement during the pull".into(),
-            x_label: "normalised extension u/L".into(),
-            y_label: "⟨T⟩ (entanglements per staple)".into(),
-            curves,
-            y_range: None,
-        },
-        &figures.join("entanglement_vs_uL"),
-    )?;
-    let mut curves = Vec::new();
-    for (k, (theta, pts)) in &c.rates_vs_u {
-        for (name, col) in [("formed", 1), ("lost", 2)] {
-            curves.push(Curve {
-                label: format!("{name}, {k}"),
-                points: pts.iter().map(|r| (r[0], r[col])).collect(),
-                markers: col == 2,
-                color: theta_color(theta),
-                ..Curve::default()
-            });
-        }
-    }
-    save(
-        &Plot {
-            title: "Entanglement rates during the pull (fixed-interval record)".into(),
-            x_label: "normalised extension u/L".into(),
-            y_label: "rate (per staple per unit u/L)".into(),
-            curves,
-            y_range: None,
-        },
-        &figures.join("rates_vs_uL"),
-    )
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -875,12 +464,5 @@ mod tests {
         // Non-positive values (no strength) are left out, not turned into −∞.
         let (m2, _) = log_moments(&[values[0], values[1], 0.0, -1.0]);
         assert_eq!(m2, mean);
-    }
-
-    #[test]
-    fn symlog_puts_zero_cycles_on_the_axis() {
-        assert_eq!(symlog(0.0), 0.0);
-        assert!((symlog(9.0) - 1.0).abs() < 1e-12);
-        assert!((symlog(999.0) - 3.0).abs() < 1e-12);
     }
 }

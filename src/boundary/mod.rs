@@ -34,11 +34,52 @@ pub struct BoundaryContact {
     pub normal: Vector3<f64>,
 }
 
+/// What a boundary is in the protocol: the stages find the walls they move or remove and the rods
+/// they pull by this, never by name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BoundaryRole {
+    /// Not part of the protocol (test fixtures, hand-made scenes).
+    #[default]
+    Other,
+    /// The container's bottom (vibrated with the side walls).
+    Bottom,
+    /// A side wall of the container (vibrated, removed before the pull).
+    SideWall,
+    /// A pulling rod.
+    Rod,
+}
+
+impl BoundaryRole {
+    /// Whether the boundary belongs to the container (bottom or side wall).
+    pub fn is_container(self) -> bool {
+        matches!(self, BoundaryRole::Bottom | BoundaryRole::SideWall)
+    }
+
+    /// The role of a boundary stored before roles were (by the names the stages gave them then).
+    pub fn of_legacy_name(name: &str) -> Self {
+        match name {
+            "bottom" => BoundaryRole::Bottom,
+            "x_min" | "x_max" | "y_min" | "y_max" => BoundaryRole::SideWall,
+            n if n.starts_with("rod_") => BoundaryRole::Rod,
+            _ => BoundaryRole::Other,
+        }
+    }
+}
+
+fn is_other(r: &BoundaryRole) -> bool {
+    *r == BoundaryRole::Other
+}
+
 /// One boundary: a shape, its motion and whether it currently exists.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Boundary {
     /// Name used in records (e.g. `bottom`, `rod_left_3`).
     pub name: String,
+    /// Its part in the protocol (absent in states stored before roles: read by
+    /// [`BoundaryRole::of_legacy_name`]).
+    #[serde(default, skip_serializing_if = "is_other")]
+    pub role: BoundaryRole,
     /// Shape at the motion's zero offset.
     pub shape: Shape,
     /// Prescribed motion.
@@ -48,14 +89,21 @@ pub struct Boundary {
 }
 
 impl Boundary {
-    /// A new active boundary.
+    /// A new active boundary with no part in the protocol ([`BoundaryRole::Other`]).
     pub fn new(name: impl Into<String>, shape: Shape, motion: Motion) -> Self {
         Self {
             name: name.into(),
+            role: BoundaryRole::Other,
             shape,
             motion,
             active: true,
         }
+    }
+
+    /// This boundary with `role`.
+    pub fn with_role(mut self, role: BoundaryRole) -> Self {
+        self.role = role;
+        self
     }
 
     /// Contact with a sphere of radius `r` at `x` at time `t` (s), if they overlap.

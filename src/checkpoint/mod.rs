@@ -6,11 +6,11 @@
 //! previous good file or none; a file that does not open, lacks `complete` or has another
 //! `schema_version` is rejected with [`CheckpointError`] and never used.
 
+pub mod read;
 pub mod state;
 
-pub use state::{
-    Series, StateFile, StateMeta, read_meta, read_state, write_diagnostic, write_state,
-};
+pub use read::{read_meta, read_state};
+pub use state::{Series, StateFile, StateMeta, write_diagnostic, write_state};
 
 /// Version of the layout; bumped on any incompatible change.
 pub const SCHEMA_VERSION: u32 = 1;

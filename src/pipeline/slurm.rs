@@ -114,17 +114,8 @@ pub fn estimate(spec: &PipelineSpec) -> Result<(String, String, String, String),
     let shape = staple.build().map_err(|e| e.to_string())?;
     // Each stage at its staple model's step (rigid staples: the contact limit alone) and its
     // model's rate per sphere-step.
-    let limits = crate::timestep::limits(
-        &model,
-        std::slice::from_ref(&shape),
-        crate::timestep::DEFAULT_REFERENCE_SPEED,
-    );
     let dt_for = |m: crate::rigid::StapleModel| {
-        model.params.time_step_fraction
-            * match m {
-                crate::rigid::StapleModel::Rigid => limits.contact,
-                crate::rigid::StapleModel::Flexible => limits.critical(),
-            }
+        crate::timestep::dt_for(&model, std::slice::from_ref(&shape), m)
     };
     let staples = spec.pluviation.staples.max(spec.pluviation.initial.len());
     let spheres = (staples * shape.sphere_count()) as f64;

@@ -1,7 +1,7 @@
 //! Switching a world between flexible and rigid staples at a stage boundary.
 
 use super::{ConversionResidual, RigidBodies, StapleModel};
-use crate::timestep::{DEFAULT_REFERENCE_SPEED, limits};
+use crate::timestep::dt_for;
 use crate::world::World;
 
 /// Neighbour skin of flexible staples, sphere diameters (the pluviation's default).
@@ -46,12 +46,7 @@ impl World {
             }
         };
         if !self.staples.shapes.is_empty() {
-            let l = limits(&self.model, &self.staples.shapes, DEFAULT_REFERENCE_SPEED);
-            let critical = match model {
-                StapleModel::Rigid => l.contact,
-                StapleModel::Flexible => l.critical(),
-            };
-            self.dt = self.model.params.time_step_fraction * critical;
+            self.dt = dt_for(&self.model, &self.staples.shapes, model);
             let d = self.staples.shapes[0].geometry.sphere_diameter;
             self.skin = d * match model {
                 StapleModel::Rigid => RIGID_SKIN_DIAMETERS,

@@ -1,6 +1,6 @@
 //! The paper's open box: a bottom and four side walls (60 × 40 × 30 mm by default).
 
-use crate::boundary::{Boundary, Motion, Plane, Shape};
+use crate::boundary::{Boundary, BoundaryRole, Motion, Plane, Shape};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
@@ -27,12 +27,6 @@ impl Default for Container {
 }
 
 impl Container {
-    /// Names of the container's boundaries, in the order [`Container::boundaries`] makes them.
-    pub const NAMES: [&'static str; 5] = ["bottom", "x_min", "x_max", "y_min", "y_max"];
-
-    /// Names of the side walls (removed before the pull).
-    pub const SIDE_WALLS: [&'static str; 4] = ["x_min", "x_max", "y_min", "y_max"];
-
     /// Bottom and side walls as boundaries, all moving with `motion`, in the order
     /// bottom, x_min, x_max, y_min, y_max.
     pub fn boundaries(&self, motion: Motion) -> Vec<Boundary> {
@@ -45,7 +39,14 @@ impl Container {
             ("y_max", Vector3::new(0.0, hy, 0.0), -Vector3::y()),
         ]
         .into_iter()
-        .map(|(name, p, n)| Boundary::new(name, Shape::Plane(Plane::new(p, n)), motion))
+        .map(|(name, p, n)| {
+            let role = if name == "bottom" {
+                BoundaryRole::Bottom
+            } else {
+                BoundaryRole::SideWall
+            };
+            Boundary::new(name, Shape::Plane(Plane::new(p, n)), motion).with_role(role)
+        })
         .collect()
     }
 

@@ -142,7 +142,7 @@ impl Pluviation {
             hand.push((sh.clone(), Placement::at_rest(Vector3::from(s.position), q)));
             shapes.push(sh);
         }
-        let dt = crate::timestep::default_dt(&model, &shapes);
+        let dt = crate::timestep::dt_for(&model, &shapes, StapleModel::Flexible);
         let mut world = World::new(
             model,
             dt,

@@ -16,7 +16,7 @@ use super::run::{Stage, StageContext, StageError};
 use super::settle::{SettleRecord, Settling};
 use crate::analysis::force_chains::tensile_backbone_forces;
 use crate::analysis::tracking::EntanglementTrack;
-use crate::boundary::{Boundary, Cylinder, Motion, Shape};
+use crate::boundary::{Boundary, BoundaryRole, Cylinder, Motion, Shape};
 use crate::rigid::StapleModel;
 use crate::scene::Container;
 use crate::{Stepper, World};
@@ -194,7 +194,7 @@ impl Pull {
     ) -> PullRecord {
         world.set_staple_model(self.staple_model);
         for b in world.boundaries.iter_mut() {
-            if Container::NAMES.contains(&b.name.as_str()) {
+            if b.role.is_container() {
                 b.motion = Motion::Fixed;
             }
         }
@@ -216,11 +216,14 @@ impl Pull {
                 let y = -0.5 * c.width + (k as f64 + 0.5) * c.width / self.rods_per_end as f64;
                 let rod = Cylinder::vertical(x, y, 0.5 * self.rod_diameter)
                     .growing(world.time, self.insert_time);
-                world.add_boundary(Boundary::new(
-                    format!("rod_{side}_{k}"),
-                    Shape::Cylinder(rod),
-                    Motion::Fixed,
-                ));
+                world.add_boundary(
+                    Boundary::new(
+                        format!("rod_{side}_{k}"),
+                        Shape::Cylinder(rod),
+                        Motion::Fixed,
+                    )
+                    .with_role(BoundaryRole::Rod),
+                );
             }
         }
         stepper = Stepper::new(world);
@@ -232,7 +235,7 @@ impl Pull {
         }
 
         for b in world.boundaries.iter_mut() {
-            if Container::SIDE_WALLS.contains(&b.name.as_str()) {
+            if b.role == BoundaryRole::SideWall {
                 b.active = false;
             }
         }

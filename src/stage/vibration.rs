@@ -12,9 +12,8 @@ use super::record::{Column, Record, Series, column};
 use super::run::{Stage, StageContext, StageError};
 use super::settle::{bed_height, kinetic_per_staple};
 use crate::analysis::tracking::EntanglementTrack;
-use crate::boundary::Motion;
+use crate::boundary::{BoundaryRole, Motion};
 use crate::rigid::StapleModel;
-use crate::scene::Container;
 use crate::watch::Failure;
 use crate::{Stepper, World};
 use nalgebra::Vector3;
@@ -126,7 +125,7 @@ impl Vibration {
         for b in world
             .boundaries
             .iter_mut()
-            .filter(|b| Container::NAMES.contains(&b.name.as_str()))
+            .filter(|b| b.role.is_container())
         {
             match b.motion {
                 Motion::Sinusoid { start_time, .. } => t0 = Some(start_time),
@@ -149,7 +148,9 @@ impl Vibration {
             .boundaries
             .iter()
             .find_map(|b| match b.motion {
-                Motion::Sinusoid { start_time, .. } if b.name == "bottom" => Some(start_time),
+                Motion::Sinusoid { start_time, .. } if b.role == BoundaryRole::Bottom => {
+                    Some(start_time)
+                }
                 _ => None,
             })
             .unwrap_or(world.time);
@@ -208,7 +209,7 @@ impl Vibration {
                 let z = world
                     .boundaries
                     .iter()
-                    .find(|b| b.name == "bottom")
+                    .find(|b| b.role == BoundaryRole::Bottom)
                     .map_or(0.0, |b| b.motion.offset(world.time).z);
                 rec.time.push(world.time);
                 rec.cycle.push((world.time - t0) * self.frequency);

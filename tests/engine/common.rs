@@ -57,7 +57,7 @@ pub fn staple(theta_deg: f64) -> StapleShape {
 
 /// The engine's default time step for `model` and the paper staple.
 pub fn default_dt(model: &Model) -> f64 {
-    tangle::timestep::default_dt(model, &[staple(90.0)])
+    tangle::timestep::dt_for(model, &[staple(90.0)], tangle::rigid::StapleModel::Flexible)
 }
 
 /// Maximum |v| over spheres.

@@ -112,7 +112,11 @@ fn rigid_to_flexible_is_exact_and_back_conserves_momenta() {
     assert_eq!(before, w.particles);
     assert_eq!(
         w.dt,
-        tangle::timestep::default_dt(&w.model, &w.staples.shapes)
+        tangle::timestep::dt_for(
+            &w.model,
+            &w.staples.shapes,
+            tangle::rigid::StapleModel::Flexible
+        )
     );
     let mut s = Stepper::new(&w);
     s.compute_forces(&mut w);

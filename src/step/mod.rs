@@ -16,8 +16,13 @@ use crate::parallel::{MIN_LEN, REDUCTION_CHUNK, par_max};
 use crate::rigid::SphereUpdate;
 use crate::watch::{Failure, Watch};
 use crate::world::{WALL_SLOTS, WallSlot, World};
-use nalgebra::{UnitQuaternion, Vector3};
+
+mod verlet;
+mod walls;
+use nalgebra::Vector3;
 use rayon::prelude::*;
+use verlet::{drift, half_kick};
+use walls::{WallOut, boundary_forces, bounding_sphere, reachable_boundaries};
 
 #[derive(Debug, Clone, Copy, Default)]
 struct PairOut {
@@ -27,7 +32,6 @@ struct PairOut {
 }
 
 /// Per-sphere boundary forces of one evaluation, for the reaction totals.
-type WallOut = [(u32, Vector3<f64>); WALL_SLOTS];
 
 /// Working memory for stepping a world; rebuildable from the world at any time.
 #[derive(Debug, Default)]
@@ -535,200 +539,5 @@ impl Stepper {
             }
         }
         world.forces_current = true;
-    }
-}
-
-/// Centre (the mean) and radius of a sphere holding every surface of `spheres`, plus 1 nm
-/// against round-off.
-fn bounding_sphere(
-    p: &crate::world::Particles,
-    spheres: std::ops::Range<usize>,
-) -> (Vector3<f64>, f64) {
-    let n = spheres.len();
-    if n == 0 {
-        return (Vector3::zeros(), -1.0);
-    }
-    let centre = p.position[spheres.clone()].iter().sum::<Vector3<f64>>() / n as f64;
-    let reach = spheres
-        .map(|i| (p.position[i] - centre).norm() + p.radius[i])
-        .fold(0.0, f64::max)
-        + 1e-9;
-    (centre, reach)
-}
-
-/// Bit b set when boundary b is active and overlaps the sphere (`centre`, `reach`): no sphere
-/// inside it can touch a boundary whose bit is clear. A negative `reach` (no spheres) reaches
-/// nothing.
-fn reachable_boundaries(
-    centre: &Vector3<f64>,
-    reach: f64,
-    boundaries: &[crate::boundary::Boundary],
-    motion: &[(Vector3<f64>, Vector3<f64>)],
-    t: f64,
-) -> u64 {
-    if reach < 0.0 {
-        return 0;
-    }
-    let mut mask = 0u64;
-    for (b, wall) in boundaries.iter().enumerate() {
-        if wall.active && wall.may_touch(&motion[b].0, t, centre, reach) {
-            mask |= 1 << b;
-        }
-    }
-    mask
-}
-
-/// Contacts of sphere `i` with every active boundary in `reach` (a bit per boundary); updates
-/// its history slots.
-#[allow(clippy::too_many_arguments)]
-#[inline]
-fn boundary_forces(
-    i: usize,
-    p: &crate::world::Particles,
-    boundaries: &[crate::boundary::Boundary],
-    reach: u64,
-    motion: &[(Vector3<f64>, Vector3<f64>)],
-    slots: &mut [WallSlot; WALL_SLOTS],
-    wall_out: &mut WallOut,
-    law: &crate::contact::ContactLaw,
-    wall_moduli: &PairEffective,
-    t: f64,
-    dt: f64,
-) -> (Vector3<f64>, Vector3<f64>, usize) {
-    let mut f = Vector3::zeros();
-    let mut tq = Vector3::zeros();
-    let mut touched = [false; WALL_SLOTS];
-    let (x, r) = (p.position[i], p.radius[i]);
-    let mut n_out = 0;
-    for (b, wall) in boundaries.iter().enumerate() {
-        if !wall.active || (b < 64 && reach & (1 << b) == 0) {
-            continue;
-        }
-        let (offset, velocity) = &motion[b];
-        let Some(hit) = wall.contact_displaced(offset, t, &x, r) else {
-            continue;
-        };
-        // A sphere past a fifth boundary at once has left the box (the stability watch reports
-        // that); its extra contacts act without stored friction history rather than abort.
-        let mut spare = WallSlot::FREE;
-        let slot = match slots.iter().position(|s| s.boundary == b as u32) {
-            Some(s) => Some(s),
-            None => slots
-                .iter()
-                .position(|s| s.boundary == WallSlot::EMPTY)
-                .inspect(|&s| {
-                    slots[s] = WallSlot {
-                        boundary: b as u32,
-                        shear: Vector3::zeros(),
-                    };
-                }),
-        };
-        let shear = match slot {
-            Some(s) => {
-                touched[s] = true;
-                &mut slots[s].shear
-            }
-            None => &mut spare.shear,
-        };
-        let arm = r - 0.5 * hit.overlap;
-        let v_rel = p.velocity[i] - arm * p.angular_velocity[i].cross(&hit.normal) - velocity;
-        let eff = PairEffective {
-            radius: r,
-            mass: p.mass[i],
-            ..*wall_moduli
-        };
-        let kin = ContactKinematics {
-            overlap: hit.overlap,
-            normal: hit.normal,
-            relative_velocity: v_rel,
-        };
-        let c = law.evaluate(&eff, &kin, shear, dt);
-        f += c.force;
-        tq -= arm * hit.normal.cross(&c.tangential);
-        if n_out < WALL_SLOTS {
-            wall_out[n_out] = (b as u32, c.force);
-            n_out += 1;
-        }
-    }
-    for (s, slot) in slots.iter_mut().enumerate() {
-        if !touched[s] && slot.boundary != WallSlot::EMPTY {
-            *slot = WallSlot::FREE;
-        }
-    }
-    (f, tq, n_out)
-}
-
-fn half_kick(world: &mut World, h: f64) {
-    let World {
-        particles: p,
-        force,
-        torque,
-        ..
-    } = world;
-    let (mass, inertia, frozen) = (&p.mass, &p.inertia, &p.frozen);
-    p.velocity
-        .par_iter_mut()
-        .zip(p.angular_velocity.par_iter_mut())
-        .enumerate()
-        .with_min_len(MIN_LEN)
-        .for_each(|(i, (v, w))| {
-            if frozen[i] {
-                *v = Vector3::zeros();
-                *w = Vector3::zeros();
-            } else {
-                *v += force[i] * (h / mass[i]);
-                *w += torque[i] * (h / inertia[i]);
-            }
-        });
-}
-
-/// The unit quaternion of rotation vector `r` (axis·angle, rad). A sphere turns by ~1e-4 rad
-/// per step, where the series of cos(θ/2) and sin(θ/2)/θ to θ⁴ is exact to round-off (the first
-/// omitted terms are below 3e-17 for θ < 0.01), and saves the sin/cos of every sphere.
-fn turn(r: &Vector3<f64>) -> nalgebra::Quaternion<f64> {
-    let t2 = r.norm_squared();
-    if t2 < 1e-4 {
-        let c = 1.0 - t2 / 8.0 + t2 * t2 / 384.0;
-        let s = 0.5 - t2 / 48.0 + t2 * t2 / 3840.0;
-        nalgebra::Quaternion::from_parts(c, r * s)
-    } else {
-        UnitQuaternion::from_scaled_axis(*r).into_inner()
-    }
-}
-
-fn drift(world: &mut World, dt: f64) {
-    let p = &mut world.particles;
-    let (velocity, angular_velocity) = (&p.velocity, &p.angular_velocity);
-    p.position
-        .par_iter_mut()
-        .zip(p.orientation.par_iter_mut())
-        .enumerate()
-        .with_min_len(MIN_LEN)
-        .for_each(|(i, (x, q))| {
-            *x += velocity[i] * dt;
-            let w = angular_velocity[i];
-            if w != Vector3::zeros() {
-                let turned = turn(&(w * dt)) * q.quaternion();
-                *q = UnitQuaternion::new_normalize(turned);
-            }
-        });
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_small_angle_turn_agrees_with_sin_and_cos() {
-        let mut worst = 0.0f64;
-        for k in 0..3000 {
-            let angle = 1e-10 * 10f64.powf(k as f64 * 9.0 / 3000.0);
-            let axis = Vector3::new(0.2, (k as f64).sin(), (2.3 * k as f64).cos()).normalize();
-            let exact = UnitQuaternion::from_scaled_axis(axis * angle).into_inner();
-            let series = turn(&(axis * angle));
-            worst = worst.max((series.coords - exact.coords).norm());
-        }
-        println!("largest difference from sin/cos: {worst:.2e}");
-        assert!(worst < 3e-16, "{worst:e}");
     }
 }

@@ -1,0 +1,129 @@
+//! Sphere–boundary contacts of the step: which boundaries a staple can reach, and the forces
+//! and history of one sphere's contacts with them.
+
+use crate::contact::{ContactKinematics, PairEffective};
+use crate::world::{WALL_SLOTS, WallSlot};
+use nalgebra::Vector3;
+
+/// A sphere's boundary contacts this step: (boundary, force on it) per history slot.
+pub(super) type WallOut = [(u32, Vector3<f64>); WALL_SLOTS];
+
+/// Centre (the mean) and radius of a sphere holding every surface of `spheres`, plus 1 nm
+/// against round-off.
+pub(super) fn bounding_sphere(
+    p: &crate::world::Particles,
+    spheres: std::ops::Range<usize>,
+) -> (Vector3<f64>, f64) {
+    let n = spheres.len();
+    if n == 0 {
+        return (Vector3::zeros(), -1.0);
+    }
+    let centre = p.position[spheres.clone()].iter().sum::<Vector3<f64>>() / n as f64;
+    let reach = spheres
+        .map(|i| (p.position[i] - centre).norm() + p.radius[i])
+        .fold(0.0, f64::max)
+        + 1e-9;
+    (centre, reach)
+}
+
+/// Bit b set when boundary b is active and overlaps the sphere (`centre`, `reach`): no sphere
+/// inside it can touch a boundary whose bit is clear. A negative `reach` (no spheres) reaches
+/// nothing.
+pub(super) fn reachable_boundaries(
+    centre: &Vector3<f64>,
+    reach: f64,
+    boundaries: &[crate::boundary::Boundary],
+    motion: &[(Vector3<f64>, Vector3<f64>)],
+    t: f64,
+) -> u64 {
+    if reach < 0.0 {
+        return 0;
+    }
+    let mut mask = 0u64;
+    for (b, wall) in boundaries.iter().enumerate() {
+        if wall.active && wall.may_touch(&motion[b].0, t, centre, reach) {
+            mask |= 1 << b;
+        }
+    }
+    mask
+}
+
+/// Contacts of sphere `i` with every active boundary in `reach` (a bit per boundary); updates
+/// its history slots.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub(super) fn boundary_forces(
+    i: usize,
+    p: &crate::world::Particles,
+    boundaries: &[crate::boundary::Boundary],
+    reach: u64,
+    motion: &[(Vector3<f64>, Vector3<f64>)],
+    slots: &mut [WallSlot; WALL_SLOTS],
+    wall_out: &mut WallOut,
+    law: &crate::contact::ContactLaw,
+    wall_moduli: &PairEffective,
+    t: f64,
+    dt: f64,
+) -> (Vector3<f64>, Vector3<f64>, usize) {
+    let mut f = Vector3::zeros();
+    let mut tq = Vector3::zeros();
+    let mut touched = [false; WALL_SLOTS];
+    let (x, r) = (p.position[i], p.radius[i]);
+    let mut n_out = 0;
+    for (b, wall) in boundaries.iter().enumerate() {
+        if !wall.active || (b < 64 && reach & (1 << b) == 0) {
+            continue;
+        }
+        let (offset, velocity) = &motion[b];
+        let Some(hit) = wall.contact_displaced(offset, t, &x, r) else {
+            continue;
+        };
+        // A sphere past a fifth boundary at once has left the box (the stability watch reports
+        // that); its extra contacts act without stored friction history rather than abort.
+        let mut spare = WallSlot::FREE;
+        let slot = match slots.iter().position(|s| s.boundary == b as u32) {
+            Some(s) => Some(s),
+            None => slots
+                .iter()
+                .position(|s| s.boundary == WallSlot::EMPTY)
+                .inspect(|&s| {
+                    slots[s] = WallSlot {
+                        boundary: b as u32,
+                        shear: Vector3::zeros(),
+                    };
+                }),
+        };
+        let shear = match slot {
+            Some(s) => {
+                touched[s] = true;
+                &mut slots[s].shear
+            }
+            None => &mut spare.shear,
+        };
+        let arm = r - 0.5 * hit.overlap;
+        let v_rel = p.velocity[i] - arm * p.angular_velocity[i].cross(&hit.normal) - velocity;
+        let eff = PairEffective {
+            radius: r,
+            mass: p.mass[i],
+            ..*wall_moduli
+        };
+        let kin = ContactKinematics {
+            overlap: hit.overlap,
+            normal: hit.normal,
+            relative_velocity: v_rel,
+        };
+        let c = law.evaluate(&eff, &kin, shear, dt);
+        f += c.force;
+        tq -= arm * hit.normal.cross(&c.tangential);
+        if n_out < WALL_SLOTS {
+            wall_out[n_out] = (b as u32, c.force);
+            n_out += 1;
+        }
+    }
+    for (s, slot) in slots.iter_mut().enumerate() {
+        if !touched[s] && slot.boundary != WallSlot::EMPTY {
+            *slot = WallSlot::FREE;
+        }
+    }
+    (f, tq, n_out)
+}
