@@ -253,7 +253,7 @@ impl PipelineSpec {
             message,
         };
         let text = std::fs::read_to_string(path).map_err(|e| err(format!("cannot read: {e}")))?;
-        let mut spec: PipelineSpec = toml::from_str(&text).map_err(|e| err(e.to_string()))?;
+        let mut spec = Self::parse(&text).map_err(err)?;
         if spec.name.is_empty() {
             spec.name = path
                 .file_stem()
@@ -261,6 +261,31 @@ impl PipelineSpec {
         }
         spec.normalise().map_err(err)?;
         Ok(spec)
+    }
+
+    /// Parses a pipeline file's text (not yet normalised), refusing the keys the pipeline sets
+    /// itself rather than overwriting them.
+    pub fn parse(text: &str) -> Result<Self, String> {
+        let raw: toml::Table = text.parse().map_err(|e: toml::de::Error| e.to_string())?;
+        for (table, key, fix) in [
+            (
+                "vibration",
+                "cycles",
+                "the vibration runs to the largest of [grid] cycles",
+            ),
+            (
+                "pull",
+                "container",
+                "the pull uses the pluviation's: set [pluviation] container",
+            ),
+        ] {
+            if raw.get(table).and_then(|t| t.get(key)).is_some() {
+                return Err(format!(
+                    "[{table}] {key} cannot be set in a pipeline file: {fix}"
+                ));
+            }
+        }
+        toml::from_str(text).map_err(|e| e.to_string())
     }
 
     /// Sorts the grid, derives the dependent fields and range-checks everything.
@@ -367,9 +392,28 @@ mod tests {
     use super::*;
 
     fn parse(text: &str) -> Result<PipelineSpec, String> {
-        let mut s: PipelineSpec = toml::from_str(text).map_err(|e| e.to_string())?;
+        let mut s = PipelineSpec::parse(text)?;
         s.normalise()?;
         Ok(s)
+    }
+
+    #[test]
+    fn keys_the_pipeline_sets_are_refused_not_overwritten() {
+        let grid = "[grid]\ntheta_deg = [90.0]\ncycles = [0, 5]\nseeds = [1]\n";
+        let e = parse(&format!("{grid}[vibration]\ncycles = 3\n")).unwrap_err();
+        assert!(
+            e.contains("[vibration] cycles") && e.contains("[grid] cycles"),
+            "{e}"
+        );
+        let e = parse(&format!(
+            "{grid}[pull]\ncontainer = {{ length = 0.02, width = 0.01, height = 0.03 }}\n"
+        ))
+        .unwrap_err();
+        assert!(
+            e.contains("[pull] container") && e.contains("[pluviation] container"),
+            "{e}"
+        );
+        assert_eq!(parse(grid).unwrap().vibration.cycles, 5);
     }
 
     #[test]

@@ -69,6 +69,17 @@ impl SceneFile {
             path: p.clone(),
             message: e.to_string(),
         })?;
+        let sets_container = text
+            .parse::<toml::Table>()
+            .ok()
+            .and_then(|t| t.get("pull").and_then(|p| p.get("container")).cloned())
+            .is_some();
+        if sets_container {
+            return Err(SceneFileError::Range {
+                path: p,
+                message: "[pull] container cannot be set: the pull uses the pluviation's; set [pluviation] container".into(),
+            });
+        }
         scene.pull.container = scene.pluviation.container;
         scene
             .validate()

@@ -124,7 +124,7 @@ fn load_pipeline(path: &Option<PathBuf>) -> anyhow::Result<tangle::pipeline::Pip
             Ok(tangle::pipeline::PipelineSpec::load(p).map_err(|e| BadInput(e.to_string()))?)
         }
         None => {
-            let mut spec: tangle::pipeline::PipelineSpec = toml::from_str(QUICK_PIPELINE)
+            let mut spec = tangle::pipeline::PipelineSpec::parse(QUICK_PIPELINE)
                 .map_err(|e| BadInput(format!("embedded quick.toml: {e}")))?;
             if spec.name.is_empty() {
                 spec.name = "quick".into();
