@@ -2,7 +2,7 @@
 
 use super::{CheckpointError, SCHEMA_VERSION};
 use crate::bond::BondStiffness;
-use crate::world::{WALL_SLOTS, World};
+use crate::world::{ContactStore, WALL_SLOTS, World};
 use hdf5::types::VarLenUnicode;
 use hdf5::{Group, H5Type};
 use nalgebra::{UnitQuaternion, Vector3};
@@ -62,6 +62,31 @@ pub struct StateFile {
     pub meta: StateMeta,
     /// Its series.
     pub series: Vec<Series>,
+}
+
+/// The contact history as stored: only the pairs that carry one (nonzero tangential spring).
+/// The live store also lists pairs within the neighbour skin that do not touch (their spring is
+/// zero: it is reset when a contact opens), and which of those it lists depends on when the
+/// neighbour list was last rebuilt; a resumed run rebuilds at once and takes the history from
+/// these pairs. So the stored state is the same whenever the run was interrupted.
+fn canonical_contacts(c: &ContactStore) -> ContactStore {
+    let n = c.first.len().saturating_sub(1);
+    let mut out = ContactStore {
+        first: Vec::with_capacity(n + 1),
+        partner: Vec::new(),
+        shear: Vec::new(),
+    };
+    out.first.push(0);
+    for i in 0..n {
+        for k in c.first[i] as usize..c.first[i + 1] as usize {
+            if c.shear[k] != Vector3::zeros() {
+                out.partner.push(c.partner[k]);
+                out.shear.push(c.shear[k]);
+            }
+        }
+        out.first.push(out.partner.len() as u32);
+    }
+    out
 }
 
 pub(super) fn h5err(path: &Path) -> impl Fn(hdf5::Error) -> CheckpointError + '_ {
@@ -291,7 +316,7 @@ fn write_file(path: &Path, w: &World, meta: &StateMeta, series: &[Series]) -> hd
         "kg/s kg/s N m s/rad N m s/rad",
     )?;
 
-    let c = &w.contacts;
+    let c = canonical_contacts(&w.contacts);
     let g = f.create_group("contacts")?;
     ds1(&g, "first", &c.first, "1")?;
     ds1(&g, "partner", &c.partner, "1")?;

@@ -7,7 +7,9 @@ use super::job::Chain;
 use super::progress::Progress;
 use super::spec::CheckpointPolicy;
 use crate::checkpoint::{CheckpointError, StateMeta, read_state, write_diagnostic, write_state};
-use crate::stage::{PluviationRecord, PullRecord, Record, Stage, StageContext, StageError, drive};
+use crate::stage::{
+    PluviationRecord, PullRecord, Record, Series, Stage, StageContext, StageError, drive,
+};
 use crate::{Model, World};
 use std::path::PathBuf;
 use std::time::Instant;
@@ -68,26 +70,80 @@ fn stopped(chain: &Chain, stage: &str, world: &World, n: u64, e: StageError) -> 
     }
 }
 
-/// Builds and pluviates the chain's bed into `pluviation.h5`.
-pub fn pluviation(chain: &Chain, progress: &Progress) -> Result<(), Stop> {
+/// Builds and pluviates the chain's bed into `pluviation.h5`, continuing from its checkpoint if
+/// one is valid; checkpoints on `policy` at the settling checks, and on a stop request.
+pub fn pluviation(
+    chain: &Chain,
+    policy: &CheckpointPolicy,
+    progress: &Progress,
+) -> Result<(), Stop> {
     let bar = progress.job(chain.label(), "stage", 1);
     let t = Instant::now();
-    let model = Model::new(chain.model, chain.pluviation.staple).map_err(|e| e.to_string())?;
-    let mut world = chain.pluviation.build(model).map_err(|e| e.to_string())?;
-    say(
-        progress,
-        chain,
-        &format!(
-            "pluviation: {} staples, {} spheres",
-            world.staples.len(),
-            world.particles.len()
-        ),
-    );
-    let mut ctx = StageContext::default().with_messages(|m| say(progress, chain, m));
-    let series = drive(&chain.pluviation, &mut world, &mut ctx)
-        .map_err(|e| stopped(chain, "pluviation", &world, 0, e))?;
-    let m = meta(chain, "pluviation", 0, 0.0, chain.pluviation_hash());
+    let hash = chain.pluviation_hash();
+    let ck = chain.pluviation_checkpoint();
+    let (mut world, resume) = match probe(&ck, &hash) {
+        FileStatus::Valid(_) => {
+            let file = read_state(&ck).map_err(ckerr)?;
+            say(
+                progress,
+                chain,
+                &format!(
+                    "pluviation: from its checkpoint at t = {:.4} s",
+                    file.world.time
+                ),
+            );
+            let resume = file
+                .series
+                .into_iter()
+                .find(|s| s.group == chain.pluviation.name());
+            (file.world, resume)
+        }
+        _ => {
+            let model =
+                Model::new(chain.model, chain.pluviation.staple).map_err(|e| e.to_string())?;
+            let world = chain.pluviation.build(model).map_err(|e| e.to_string())?;
+            say(
+                progress,
+                chain,
+                &format!(
+                    "pluviation: {} staples, {} spheres",
+                    world.staples.len(),
+                    world.particles.len()
+                ),
+            );
+            (world, None)
+        }
+    };
+    let save = |w: &World, series: &Series| {
+        let m = meta(chain, "pluviation_checkpoint", 0, 0.0, hash.clone());
+        write_state(&ck, w, &m, std::slice::from_ref(series)).map_err(ckerr)
+    };
+    let mut ctx = StageContext::default()
+        .resuming(resume)
+        .with_messages(|m| say(progress, chain, m))
+        .with_checkpoints(policy.every_seconds, |_, w, series| save(w, series));
+    let result = drive(&chain.pluviation, &mut world, &mut ctx);
+    drop(ctx);
+    let series = match result {
+        Ok(series) => series,
+        Err(StageError::Interrupted(series)) => {
+            save(&world, &series)?;
+            say(
+                progress,
+                chain,
+                &format!(
+                    "pluviation: stop requested; checkpoint at t = {:.4} s in {}",
+                    world.time,
+                    ck.display()
+                ),
+            );
+            return Err(Stop::Interrupted);
+        }
+        Err(e) => return Err(stopped(chain, "pluviation", &world, 0, e)),
+    };
+    let m = meta(chain, "pluviation", 0, 0.0, hash);
     write_state(&chain.pluviation_file(), &world, &m, &[series.clone()]).map_err(ckerr)?;
+    let _ = std::fs::remove_file(&ck);
     let rec = PluviationRecord::from_series(&series);
     say(
         progress,
@@ -218,20 +274,49 @@ pub fn vibration(
     Ok(())
 }
 
-/// Pulls the state after `n` cycles into `pull_N<n>.h5`, with its snapshots.
-pub fn pull(chain: &Chain, n: u64, progress: &Progress) -> Result<(), Stop> {
+/// Pulls the state after `n` cycles into `pull_N<n>.h5`, with its snapshots, continuing from
+/// its checkpoint if one is valid; checkpoints on `policy` and after each snapshot, and on a
+/// stop request.
+pub fn pull(
+    chain: &Chain,
+    n: u64,
+    policy: &CheckpointPolicy,
+    progress: &Progress,
+) -> Result<(), Stop> {
     let t = Instant::now();
-    let file = read_state(&chain.vibration_file(n)).map_err(ckerr)?;
-    let mut world: World = file.world;
     let hash = chain.pull_hash();
-    say(progress, chain, &format!("pull from N = {n}"));
+    let ck = chain.pull_checkpoint(n);
+    let (file, from) = match probe(&ck, &hash) {
+        FileStatus::Valid(m) => (
+            read_state(&ck).map_err(ckerr)?,
+            format!("checkpoint at u/L = {:.3}", m.extension_ratio),
+        ),
+        _ => (
+            read_state(&chain.vibration_file(n)).map_err(ckerr)?,
+            "the start".into(),
+        ),
+    };
+    let mut world: World = file.world;
+    let resume = file
+        .series
+        .into_iter()
+        .find(|s| s.group == chain.pull.name());
+    say(progress, chain, &format!("pull from N = {n}, from {from}"));
     let total = (chain.pull.max_extension_ratio * 1000.0).round() as u64;
     let mut bar = progress.job(chain.label(), "u/L x 1e-3", total);
+    let save = |stage: &str, at: f64, w: &World, series: &Series| {
+        let m = meta(chain, stage, n, at, hash.clone());
+        write_state(&ck, w, &m, std::slice::from_ref(series)).map_err(ckerr)
+    };
     let mut ctx = StageContext::default()
+        .resuming(resume)
         .with_messages(|m| say(progress, chain, m))
         .with_stops(Vec::new(), |ratio, w, _| {
             let m = meta(chain, "pull_snapshot", n, ratio, hash.clone());
             write_state(&chain.pull_snapshot_file(n, ratio), w, &m, &[]).map_err(ckerr)
+        })
+        .with_checkpoints(policy.every_seconds, |at, w, series| {
+            save("pull_checkpoint", at, w, series)
         })
         .with_progress(|r, _| {
             bar.set(
@@ -242,11 +327,31 @@ pub fn pull(chain: &Chain, n: u64, progress: &Progress) -> Result<(), Stop> {
     let result = drive(&chain.pull, &mut world, &mut ctx);
     drop(ctx);
     bar.done();
-    let series = result.map_err(|e| stopped(chain, &format!("pull_N{n}"), &world, n, e))?;
+    let series = match result {
+        Ok(series) => series,
+        Err(StageError::Interrupted(series)) => {
+            let at = series
+                .column("extension_ratio")
+                .and_then(|c| c.last().copied())
+                .unwrap_or(0.0);
+            save("pull_checkpoint", at, &world, &series)?;
+            say(
+                progress,
+                chain,
+                &format!(
+                    "pull from N = {n}: stop requested; checkpoint at u/L = {at:.3} in {}",
+                    ck.display()
+                ),
+            );
+            return Err(Stop::Interrupted);
+        }
+        Err(e) => return Err(stopped(chain, &format!("pull_N{n}"), &world, n, e)),
+    };
     let rec = PullRecord::from_series(&series);
     let ratio = rec.extension_ratio.last().copied().unwrap_or(0.0);
     let m = meta(chain, "pull", n, ratio, hash);
     write_state(&chain.pull_file(n), &world, &m, &[series]).map_err(ckerr)?;
+    let _ = std::fs::remove_file(&ck);
     let fmax = rec.force.iter().cloned().fold(0.0, f64::max);
     say(
         progress,

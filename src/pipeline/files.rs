@@ -32,10 +32,14 @@ pub fn probe(path: &Path, hash: &str) -> FileStatus {
 
 /// Every output of a chain with the hash it must carry.
 pub fn outputs(chain: &Chain) -> Vec<(PathBuf, String)> {
-    let mut v = vec![(chain.pluviation_file(), chain.pluviation_hash())];
+    let mut v = vec![
+        (chain.pluviation_file(), chain.pluviation_hash()),
+        (chain.pluviation_checkpoint(), chain.pluviation_hash()),
+    ];
     for &n in &chain.cycles {
         v.push((chain.vibration_file(n), chain.vibration_hash()));
         v.push((chain.pull_file(n), chain.pull_hash()));
+        v.push((chain.pull_checkpoint(n), chain.pull_hash()));
     }
     v.push((chain.vibration_checkpoint(), chain.vibration_hash()));
     v

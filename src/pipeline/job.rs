@@ -57,12 +57,12 @@ pub fn chain_dirs(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
 }
 
 /// Whether a file name in a chain folder is a final stage state: not a viewer file
-/// (`*.view.h5`), a diagnostic (`failure_*`) or the transient vibration checkpoint.
+/// (`*.view.h5`), a diagnostic (`failure_*`) or a transient checkpoint (`*checkpoint.h5`).
 pub fn is_state_file(name: &str) -> bool {
     name.ends_with(".h5")
         && !name.ends_with(".view.h5")
         && !name.starts_with("failure_")
-        && !name.starts_with("vibration_checkpoint")
+        && !name.ends_with("checkpoint.h5")
 }
 
 /// FNV-1a 64-bit hash as 16 hex digits (stable across platforms and versions).
@@ -192,6 +192,11 @@ impl Chain {
         self.dir.join("pluviation.h5")
     }
 
+    /// Intermediate pluviation checkpoint (latest only).
+    pub fn pluviation_checkpoint(&self) -> PathBuf {
+        self.dir.join("pluviation_checkpoint.h5")
+    }
+
     /// Vibration state at N cycles.
     pub fn vibration_file(&self, n: u64) -> PathBuf {
         self.dir.join(format!("vibration_N{n:06}.h5"))
@@ -205,6 +210,11 @@ impl Chain {
     /// Pull output for the state at N cycles.
     pub fn pull_file(&self, n: u64) -> PathBuf {
         self.dir.join(format!("pull_N{n:06}.h5"))
+    }
+
+    /// Intermediate checkpoint of the pull from N cycles (latest only).
+    pub fn pull_checkpoint(&self, n: u64) -> PathBuf {
+        self.dir.join(format!("pull_N{n:06}_checkpoint.h5"))
     }
 
     /// Pull snapshot at u/L.

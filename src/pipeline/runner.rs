@@ -10,6 +10,7 @@ use super::files::{FileStatus, preflight, probe};
 use super::job::{Chain, JobGraph, StageKey};
 use super::progress::Progress;
 use super::spec::PipelineSpec;
+use crate::checkpoint::read_state;
 use std::path::Path;
 use std::sync::{Condvar, Mutex};
 
@@ -88,9 +89,9 @@ fn run_stage(
     progress: &Progress,
 ) -> Result<(), Stop> {
     std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| match stage {
-        StageKey::Pluviation => execute::pluviation(c, progress),
+        StageKey::Pluviation => execute::pluviation(c, &spec.checkpoint, progress),
         StageKey::Vibration => execute::vibration(c, &spec.checkpoint, progress),
-        StageKey::Pull { cycles } => execute::pull(c, cycles, progress),
+        StageKey::Pull { cycles } => execute::pull(c, cycles, &spec.checkpoint, progress),
     }))
     .unwrap_or_else(|_| {
         Err(Stop::Failed(
@@ -274,11 +275,12 @@ pub fn status(spec: &PipelineSpec, out: &Path) -> Vec<String> {
     };
     let mut lines = Vec::new();
     for c in Chain::expand(spec, out) {
-        lines.push(format!(
-            "{}: pluviation {}",
-            c.label(),
-            word(&probe(&c.pluviation_file(), &c.pluviation_hash()))
-        ));
+        let mut pluviation = word(&probe(&c.pluviation_file(), &c.pluviation_hash()));
+        if let FileStatus::Valid(_) = probe(&c.pluviation_checkpoint(), &c.pluviation_hash()) {
+            let t = read_state(&c.pluviation_checkpoint()).map_or(f64::NAN, |s| s.world.time);
+            pluviation = format!("partial: checkpoint at t = {t:.4} s");
+        }
+        lines.push(format!("{}: pluviation {pluviation}", c.label()));
         let vh = c.vibration_hash();
         let mut vib = Vec::new();
         for &n in &c.cycles {
@@ -292,11 +294,14 @@ pub fn status(spec: &PipelineSpec, out: &Path) -> Vec<String> {
         }
         lines.push(format!("{}: vibration {}", c.label(), vib.join(", ")));
         for &n in &c.cycles {
-            lines.push(format!(
-                "{}: pull N={n} {}",
-                c.label(),
-                word(&probe(&c.pull_file(n), &c.pull_hash()))
-            ));
+            let mut pull = word(&probe(&c.pull_file(n), &c.pull_hash()));
+            if let FileStatus::Valid(m) = probe(&c.pull_checkpoint(n), &c.pull_hash()) {
+                pull = format!(
+                    "partial: checkpoint at u/L = {:.3}/{}",
+                    m.extension_ratio, c.pull.max_extension_ratio
+                );
+            }
+            lines.push(format!("{}: pull N={n} {pull}", c.label()));
         }
     }
     lines

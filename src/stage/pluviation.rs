@@ -73,6 +73,12 @@ pub struct PluviationRecord {
     pub packing_fraction: f64,
     /// Steps taken.
     pub steps: u64,
+    /// Simulated time at which the settling began, s (a continued settling needs it).
+    pub settle_start: f64,
+    /// Step count at which it began.
+    pub settle_start_step: u64,
+    /// Time before which the bed may not be called settled (its highest sphere's fall), s.
+    pub settle_min_time: f64,
 }
 
 impl Record for PluviationRecord {
@@ -83,6 +89,9 @@ impl Record for PluviationRecord {
         column!("bed_height", "m", settle.bed_height),
         column!(scalar "final_bed_height", "m", bed_height),
         column!(scalar "packing_fraction", "1", packing_fraction),
+        column!(scalar "settle_start", "s", settle_start),
+        column!(scalar "settle_start_step", "1", settle_start_step),
+        column!(scalar "settle_min_time", "s", settle_min_time),
     ];
 }
 
@@ -182,33 +191,74 @@ impl Pluviation {
 
     /// Runs `world` until the bed settles; returns the record.
     pub fn settle(&self, world: &mut World) -> Result<PluviationRecord, PluviationError> {
+        let mut rec = PluviationRecord::default();
+        self.settle_resumable(world, &mut rec, |_, _| true)?;
+        Ok(rec)
+    }
+
+    /// Settles `world` into `rec`, or continues a settling whose checks so far are in `rec`
+    /// (`world` saved at one of them), calling `on_check(world, rec)` at every check: a point it
+    /// can be saved at and continued from, where returning false stops it (`Ok(false)`).
+    pub fn settle_resumable(
+        &self,
+        world: &mut World,
+        rec: &mut PluviationRecord,
+        mut on_check: impl FnMut(&World, &PluviationRecord) -> bool,
+    ) -> Result<bool, PluviationError> {
+        if rec.settle.time.is_empty() {
+            // Nothing has settled before the highest sphere could have fallen to the bottom.
+            let g = world.model.params.gravity;
+            let top = world
+                .particles
+                .position
+                .iter()
+                .map(|x| x.z)
+                .fold(0.0, f64::max);
+            *rec = PluviationRecord {
+                settle_start: world.time,
+                settle_start_step: world.step,
+                settle_min_time: if g > 0.0 { (2.0 * top / g).sqrt() } else { 0.0 },
+                ..Default::default()
+            };
+        }
         let mut stepper = crate::Stepper::new(world);
-        let start = world.step;
-        // Nothing has settled before the highest sphere could have fallen to the bottom.
-        let g = world.model.params.gravity;
-        let top = world
-            .particles
-            .position
-            .iter()
-            .map(|x| x.z)
-            .fold(0.0, f64::max);
-        let fall = if g > 0.0 { (2.0 * top / g).sqrt() } else { 0.0 };
-        let settle = self.settling.run_at_least(world, &mut stepper, fall);
-        if let Some(f) = settle.failure {
+        let (start, min_time) = (rec.settle_start, rec.settle_min_time);
+        let mut settle = std::mem::take(&mut rec.settle);
+        let done = self.settling.run_resumable(
+            world,
+            &mut stepper,
+            min_time,
+            start,
+            &mut settle,
+            |w, s| {
+                let partial = PluviationRecord {
+                    settle: s.clone(),
+                    ..rec.clone()
+                };
+                on_check(w, &partial)
+            },
+        );
+        rec.settle = settle;
+        rec.steps = world.step - rec.settle_start_step;
+        if !done {
+            return Ok(false);
+        }
+        if let Some(f) = rec.settle.failure.take() {
             return Err(PluviationError::Unstable(Box::new(f)));
         }
-        if !settle.settled {
+        if !rec.settle.settled {
             return Err(PluviationError::NotSettled {
                 max_time: self.settling.max_time,
-                kinetic: settle
+                kinetic: rec
+                    .settle
                     .kinetic_per_staple
                     .last()
                     .copied()
                     .unwrap_or(f64::NAN),
-                threshold: settle.threshold,
+                threshold: rec.settle.threshold,
             });
         }
-        let height = bed_height(world);
+        rec.bed_height = bed_height(world);
         let c = &self.container;
         let solid: f64 = world
             .particles
@@ -216,12 +266,8 @@ impl Pluviation {
             .iter()
             .map(|r| 4.0 / 3.0 * std::f64::consts::PI * r.powi(3))
             .sum();
-        Ok(PluviationRecord {
-            settle,
-            bed_height: height,
-            packing_fraction: solid / (c.length * c.width * height),
-            steps: world.step - start,
-        })
+        rec.packing_fraction = solid / (c.length * c.width * rec.bed_height);
+        Ok(true)
     }
 }
 
@@ -247,9 +293,30 @@ impl Stage for Pluviation {
         )
     }
 
-    fn run(&self, world: &mut World, _ctx: &mut StageContext<'_>) -> Result<Series, StageError> {
-        match self.settle(world) {
-            Ok(rec) => Ok(rec.series()),
+    /// Checkpoints where the context's policy says at the settling checks, and stops there
+    /// resumably when a stop is requested. Continues a settling with the record in
+    /// `ctx.resume`.
+    fn run(&self, world: &mut World, ctx: &mut StageContext<'_>) -> Result<Series, StageError> {
+        let mut rec = ctx
+            .resume
+            .take()
+            .map(|s| PluviationRecord::from_series(&s))
+            .unwrap_or_default();
+        let total = self.settling.max_time;
+        let done = self.settle_resumable(world, &mut rec, |w, r| {
+            ctx.resumable();
+            ctx.progress(w.time - r.settle_start, total);
+            if ctx.stop_requested() || ctx.failed() {
+                return false;
+            }
+            if ctx.checkpoint_due() {
+                ctx.checkpoint(w.time - r.settle_start, w, &r.series());
+            }
+            true
+        });
+        match done {
+            Ok(true) => Ok(rec.series()),
+            Ok(false) => Err(StageError::Interrupted(rec.series())),
             Err(PluviationError::Unstable(f)) => Err(StageError::Unstable(f)),
             Err(e) => Err(StageError::Failed(e.to_string())),
         }

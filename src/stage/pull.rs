@@ -192,74 +192,130 @@ impl Pull {
         mut at_snapshot: impl FnMut(f64, &World),
         mut on_sample: impl FnMut(f64),
     ) -> PullRecord {
+        let mut rec = PullRecord::default();
+        let _ = self.run_resumable(world, &mut rec, |event, w, _| {
+            match event {
+                PullEvent::Snapshot(r) => at_snapshot(r, w),
+                PullEvent::Sample(r) => on_sample(r),
+            }
+            true
+        });
+        rec
+    }
+
+    /// Whether `world` is a pull in progress (its rods move): [`Pull::run_resumable`] then
+    /// continues it.
+    pub fn in_progress(world: &World) -> bool {
+        world
+            .boundaries
+            .iter()
+            .any(|b| b.role == BoundaryRole::Rod && matches!(b.motion, Motion::Linear { .. }))
+    }
+
+    /// Runs the pull into `rec`, or continues one in progress (`world` a state saved at one of
+    /// its samples, `rec` the record up to there): relax, rods, relax, side walls off, then the
+    /// pull proper, calling `on_event(event, world, rec)` at every sample and snapshot. A sample
+    /// is a resumable point; `on_event` returning false there stops the pull (returns `false`,
+    /// `world` and `rec` consistent). A numerical failure ends it with `rec.failure` set.
+    pub fn run_resumable(
+        &self,
+        world: &mut World,
+        rec: &mut PullRecord,
+        mut on_event: impl FnMut(PullEvent, &World, &PullRecord) -> bool,
+    ) -> bool {
         world.set_staple_model(self.staple_model);
-        for b in world.boundaries.iter_mut() {
-            if b.role.is_container() {
-                b.motion = Motion::Fixed;
-            }
-        }
-        let mut stepper = Stepper::new(world);
-        let mut rec = PullRecord {
-            relax_before: self.relax.run(world, &mut stepper),
-            ..Default::default()
-        };
-        if let Some(f) = rec.relax_before.failure.take() {
-            rec.failure = Some(f);
-            return rec;
-        }
-
-        let c = &self.container;
-        let x_line = 0.5 * c.length - self.inset;
-        let first_rod = world.boundaries.len();
-        for (side, x) in [("left", -x_line), ("right", x_line)] {
-            for k in 0..self.rods_per_end {
-                let y = -0.5 * c.width + (k as f64 + 0.5) * c.width / self.rods_per_end as f64;
-                let rod = Cylinder::vertical(x, y, 0.5 * self.rod_diameter)
-                    .growing(world.time, self.insert_time);
-                world.add_boundary(
-                    Boundary::new(
-                        format!("rod_{side}_{k}"),
-                        Shape::Cylinder(rod),
-                        Motion::Fixed,
-                    )
-                    .with_role(BoundaryRole::Rod),
-                );
-            }
-        }
-        stepper = Stepper::new(world);
-        stepper.run(world, (self.insert_time / world.dt).ceil() as u64);
-        rec.relax_after = self.relax.run(world, &mut stepper);
-        if let Some(f) = stepper.take_failure().or(rec.relax_after.failure.take()) {
-            rec.failure = Some(f);
-            return rec;
-        }
-
-        for b in world.boundaries.iter_mut() {
-            if b.role == BoundaryRole::SideWall {
-                b.active = false;
-            }
-        }
-        let v = self.rod_speed(world);
-        let t_pull = world.time;
         let n = self.rods_per_end;
-        for (k, b) in world.boundaries[first_rod..].iter_mut().enumerate() {
-            let dir = if k < n { -1.0 } else { 1.0 };
-            b.motion = Motion::Linear {
-                velocity: Vector3::new(dir * v, 0.0, 0.0),
-                start_time: t_pull,
-                start_offset: Vector3::zeros(),
-            };
-        }
-        world.forces_current = false;
+        let x_line = 0.5 * self.container.length - self.inset;
         let separation = 2.0 * x_line;
-        rec.separation = separation;
-        rec.speed = v;
+        let mut stepper;
+        if !Self::in_progress(world) {
+            for b in world.boundaries.iter_mut() {
+                if b.role.is_container() {
+                    b.motion = Motion::Fixed;
+                }
+            }
+            stepper = Stepper::new(world);
+            *rec = PullRecord {
+                relax_before: self.relax.run(world, &mut stepper),
+                ..Default::default()
+            };
+            if let Some(f) = rec.relax_before.failure.take() {
+                rec.failure = Some(f);
+                return true;
+            }
+            let c = &self.container;
+            for (side, x) in [("left", -x_line), ("right", x_line)] {
+                for k in 0..n {
+                    let y = -0.5 * c.width + (k as f64 + 0.5) * c.width / n as f64;
+                    let rod = Cylinder::vertical(x, y, 0.5 * self.rod_diameter)
+                        .growing(world.time, self.insert_time);
+                    world.add_boundary(
+                        Boundary::new(
+                            format!("rod_{side}_{k}"),
+                            Shape::Cylinder(rod),
+                            Motion::Fixed,
+                        )
+                        .with_role(BoundaryRole::Rod),
+                    );
+                }
+            }
+            stepper = Stepper::new(world);
+            stepper.run(world, (self.insert_time / world.dt).ceil() as u64);
+            rec.relax_after = self.relax.run(world, &mut stepper);
+            if let Some(f) = stepper.take_failure().or(rec.relax_after.failure.take()) {
+                rec.failure = Some(f);
+                return true;
+            }
+            for b in world.boundaries.iter_mut() {
+                if b.role == BoundaryRole::SideWall {
+                    b.active = false;
+                }
+            }
+            let v = self.rod_speed(world);
+            let t_pull = world.time;
+            let mut k = 0;
+            for b in world
+                .boundaries
+                .iter_mut()
+                .filter(|b| b.role == BoundaryRole::Rod)
+            {
+                let dir = if k < n { -1.0 } else { 1.0 };
+                b.motion = Motion::Linear {
+                    velocity: Vector3::new(dir * v, 0.0, 0.0),
+                    start_time: t_pull,
+                    start_offset: Vector3::zeros(),
+                };
+                k += 1;
+            }
+            world.forces_current = false;
+            rec.separation = separation;
+            rec.speed = v;
+            rec.entanglement = EntanglementTrack::every(self.track_every);
+        } else {
+            stepper = Stepper::new(world);
+        }
+        let first_rod = world
+            .boundaries
+            .iter()
+            .position(|b| b.role == BoundaryRole::Rod)
+            .expect("the pull has its rods");
+        let t_pull = match world.boundaries[first_rod].motion {
+            Motion::Linear { start_time, .. } => start_time,
+            _ => unreachable!("the rods move once the pull proper starts"),
+        };
+        let v = rec.speed;
         let mut pending: Vec<f64> = self.snapshots.clone();
         pending.sort_by(f64::total_cmp);
-        let mut next_snapshot = 0;
-        let mut sample = 0u64;
-        rec.entanglement = EntanglementTrack::every(self.track_every);
-        // The forces of the settled bed before the first sample are not part of the pull.
+        // A continued pull has handed out the snapshots up to its last sample, at that sample's
+        // nominal u/L (the measured one falls short of it by the step's rounding).
+        let done_ratio = match rec.force.len() {
+            0 => f64::NEG_INFINITY,
+            k => ((k - 1) as f64 * self.sample_every).min(self.max_extension_ratio),
+        };
+        let mut next_snapshot = pending.iter().filter(|&&p| p <= done_ratio + 1e-12).count();
+        let mut sample = rec.force.len() as u64;
+        // The forces of the settled bed before the first sample are not part of the pull (and
+        // a continued pull starts right after a sample, with nothing accumulated).
         let _ = stepper.take_mean_boundary_force();
         let rod_forces = |forces: &[Vector3<f64>]| {
             let left: f64 = forces[..n].iter().map(|f| f.x).sum();
@@ -273,7 +329,7 @@ impl Pull {
             stepper.run(world, steps);
             if let Some(f) = stepper.take_failure() {
                 rec.failure = Some(f);
-                break;
+                return true;
             }
             let instant = rod_forces(&world.boundary_force[first_rod..]);
             let (left, right) = match stepper.take_mean_boundary_force() {
@@ -297,18 +353,29 @@ impl Pull {
                 rec.tension_at_max_force = tensile_backbone_forces(world);
             }
             rec.entanglement.observe(world, ratio, 1e-9);
-            on_sample(ratio);
             while next_snapshot < pending.len() && pending[next_snapshot] <= ratio + 1e-12 {
-                at_snapshot(pending[next_snapshot], world);
+                on_event(PullEvent::Snapshot(pending[next_snapshot]), world, rec);
                 next_snapshot += 1;
             }
             if ratio >= self.max_extension_ratio {
-                break;
+                on_event(PullEvent::Sample(ratio), world, rec);
+                return true;
             }
             sample += 1;
+            if !on_event(PullEvent::Sample(ratio), world, rec) {
+                return false;
+            }
         }
-        rec
     }
+}
+
+/// What a pull hands its caller on the way.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum PullEvent {
+    /// A recorded sample at this u/L: a point the pull can be saved at and continued from.
+    Sample(f64),
+    /// The snapshot at this u/L.
+    Snapshot(f64),
 }
 
 impl Stage for Pull {
@@ -336,18 +403,42 @@ impl Stage for Pull {
     }
 
     /// Hands the state out at its own `snapshots` (u/L); reports progress in u/L at every
-    /// sample.
+    /// sample, checkpoints where the context's policy says (and after each snapshot), and stops
+    /// resumably at a sample when a stop is requested. Continues a pull in progress with the
+    /// record in `ctx.resume`.
     fn run(&self, world: &mut World, ctx: &mut StageContext<'_>) -> Result<Series, StageError> {
-        let ctx = std::cell::RefCell::new(ctx);
+        let mut rec = match ctx.resume.take() {
+            Some(s) if Self::in_progress(world) => PullRecord::from_series(&s),
+            _ => PullRecord::default(),
+        };
         let total = self.max_extension_ratio;
-        let mut rec = self.run_with_progress(
-            world,
-            |ratio, w| ctx.borrow_mut().stop(ratio, w, None),
-            |ratio| ctx.borrow_mut().progress(ratio, total),
-        );
-        match rec.failure.take() {
-            Some(f) => Err(StageError::Unstable(Box::new(f))),
-            None => Ok(rec.series()),
+        let mut snapshot_taken = false;
+        let completed = self.run_resumable(world, &mut rec, |event, w, rec| match event {
+            PullEvent::Snapshot(r) => {
+                ctx.stop(r, w, None);
+                snapshot_taken = true;
+                true
+            }
+            PullEvent::Sample(r) => {
+                ctx.resumable();
+                ctx.progress(r, total);
+                if ctx.stop_requested() || ctx.failed() {
+                    return false;
+                }
+                if r < total && (snapshot_taken || ctx.checkpoint_due()) {
+                    ctx.checkpoint(r, w, &rec.series());
+                    snapshot_taken = false;
+                }
+                true
+            }
+        });
+        if let Some(f) = rec.failure.take() {
+            return Err(StageError::Unstable(Box::new(f)));
+        }
+        if completed {
+            Ok(rec.series())
+        } else {
+            Err(StageError::Interrupted(rec.series()))
         }
     }
 }

@@ -38,7 +38,20 @@ pub struct StageContext<'a> {
     on_progress: Box<dyn FnMut(f64, f64) + 'a>,
     say: Box<dyn FnMut(&str) + 'a>,
     stop_error: Option<String>,
+    checkpoints: Option<Checkpoints<'a>>,
 }
+
+/// Where and how often a stage that can continue mid-way saves itself.
+struct Checkpoints<'a> {
+    every: std::time::Duration,
+    last: std::time::Instant,
+    save: Box<OnCheckpoint<'a>>,
+    /// Held from the first resumable point on: a stop request then waits for the checkpoint.
+    guard: Option<crate::interrupt::Checkpointing>,
+}
+
+/// Saves a resumable state: (where, in the stage's progress unit; the world; the record so far).
+pub type OnCheckpoint<'a> = dyn FnMut(f64, &World, &Series) -> Result<(), String> + 'a;
 
 impl Default for StageContext<'_> {
     fn default() -> Self {
@@ -49,6 +62,7 @@ impl Default for StageContext<'_> {
             on_progress: Box::new(|_, _| {}),
             say: Box::new(|_| {}),
             stop_error: None,
+            checkpoints: None,
         }
     }
 }
@@ -77,6 +91,51 @@ impl<'a> StageContext<'a> {
         self
     }
 
+    /// Lets a stage that can continue mid-way save itself through `f` at its resumable points
+    /// when `every_seconds` of wall time have passed since the last save (or since the start).
+    pub fn with_checkpoints(
+        mut self,
+        every_seconds: f64,
+        f: impl FnMut(f64, &World, &Series) -> Result<(), String> + 'a,
+    ) -> Self {
+        self.checkpoints = Some(Checkpoints {
+            every: std::time::Duration::from_secs_f64(every_seconds.max(0.0)),
+            last: std::time::Instant::now(),
+            save: Box::new(f),
+            guard: None,
+        });
+        self
+    }
+
+    /// Marks that the stage has reached a point it can be saved at and continued from: from
+    /// now on a stop request waits for its checkpoint instead of ending the process.
+    pub fn resumable(&mut self) {
+        if let Some(c) = &mut self.checkpoints {
+            c.guard
+                .get_or_insert_with(crate::interrupt::Checkpointing::enter);
+        }
+    }
+
+    /// Whether the checkpoint policy asks for a save now (never without checkpoints).
+    pub fn checkpoint_due(&self) -> bool {
+        self.checkpoints
+            .as_ref()
+            .is_some_and(|c| c.last.elapsed() >= c.every)
+    }
+
+    /// Saves a resumable state (a no-op without checkpoints); a failed save fails the stage.
+    pub fn checkpoint(&mut self, at: f64, world: &World, record: &Series) {
+        let Some(c) = &mut self.checkpoints else {
+            return;
+        };
+        if self.stop_error.is_none() {
+            if let Err(e) = (c.save)(at, world, record) {
+                self.stop_error = Some(e);
+            }
+        }
+        c.last = std::time::Instant::now();
+    }
+
     /// Continues the interrupted run whose record is `series`.
     pub fn resuming(mut self, series: Option<Series>) -> Self {
         self.resume = series;
@@ -102,6 +161,11 @@ impl<'a> StageContext<'a> {
                 self.stop_error = Some(e);
             }
         }
+    }
+
+    /// Whether a hand-out or a checkpoint has failed (the stage then fails; it may stop early).
+    pub fn failed(&self) -> bool {
+        self.stop_error.is_some()
     }
 
     /// Reports progress.

@@ -84,41 +84,71 @@ impl Settling {
         stepper: &mut Stepper,
         min_time: f64,
     ) -> SettleRecord {
+        let mut rec = SettleRecord::default();
+        let start = world.time;
+        self.run_resumable(world, stepper, min_time, start, &mut rec, |_, _| true);
+        rec
+    }
+
+    /// The threshold of the criterion in `world`, J per staple.
+    pub fn threshold(&self, world: &World) -> f64 {
         let staple_mass = if world.staples.is_empty() {
             0.0
         } else {
             world.particles.mass[world.staples.spheres(0)].iter().sum()
         };
         let d = 2.0 * world.particles.radius.first().copied().unwrap_or(0.0);
-        let threshold = self.fraction * staple_mass * world.model.params.gravity.max(1e-12) * d;
-        let mut rec = SettleRecord {
-            threshold,
-            ..Default::default()
-        };
-        let start = world.time;
-        let end = world.time + self.max_time;
-        let mut calm = 0;
+        self.fraction * staple_mass * world.model.params.gravity.max(1e-12) * d
+    }
+
+    /// Settles `world` from `start` (s, when the settling began) into `rec`, or continues a
+    /// settling whose checks so far are in `rec`, calling `on_check(world, rec)` after every
+    /// check that did not end it: a point it can be saved at and continued from. `on_check`
+    /// returning false stops it there (returns false, `world` and `rec` consistent).
+    pub fn run_resumable(
+        &self,
+        world: &mut World,
+        stepper: &mut Stepper,
+        min_time: f64,
+        start: f64,
+        rec: &mut SettleRecord,
+        mut on_check: impl FnMut(&World, &SettleRecord) -> bool,
+    ) -> bool {
+        let threshold = self.threshold(world);
+        rec.threshold = threshold;
+        let end = start + self.max_time;
+        let may_settle = |t: f64| t - start >= min_time;
+        // Consecutive calm checks so far (none for a fresh start).
+        let mut calm = rec
+            .time
+            .iter()
+            .zip(&rec.kinetic_per_staple)
+            .rev()
+            .take_while(|(t, ke)| **ke < threshold && may_settle(**t))
+            .count() as u32;
         while world.time < end {
             stepper.run(world, self.check_interval.max(1));
             if let Some(f) = stepper.take_failure() {
                 rec.failure = Some(f);
-                break;
+                return true;
             }
             let ke = kinetic_per_staple(world);
             rec.time.push(world.time);
             rec.kinetic_per_staple.push(ke);
             rec.bed_height.push(bed_height(world));
-            let may_settle = world.time - start >= min_time;
-            calm = if ke < threshold && may_settle {
+            calm = if ke < threshold && may_settle(world.time) {
                 calm + 1
             } else {
                 0
             };
             if calm >= self.checks {
                 rec.settled = true;
-                break;
+                return true;
+            }
+            if world.time < end && !on_check(world, rec) {
+                return false;
             }
         }
-        rec
+        true
     }
 }

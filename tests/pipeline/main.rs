@@ -5,6 +5,7 @@ mod branching;
 mod common;
 mod grid_axis;
 mod interrupt;
+mod midway;
 mod resume;
 mod rigid;
 mod schema;

@@ -129,3 +129,76 @@ fn the_two_rod_sets_agree_on_a_connected_bundle_at_a_quasi_static_rate() {
         (l - r).abs()
     );
 }
+
+/// A pull continued from any of its samples — the world and record as they stood there —
+/// ends where the uninterrupted pull ends, bit for bit, and hands out each snapshot once, at
+/// the same step (also when it continues right after a snapshot).
+#[test]
+fn a_pull_continued_from_any_sample_ends_bit_identical() {
+    use tangle::stage::pull::{PullEvent, PullRecord};
+    let (settled, _) = bed::settled();
+    let pull = Pull {
+        container: bed::container(),
+        relax: Settling {
+            fraction: 1e-2,
+            check_interval: 1000,
+            checks: 3,
+            max_time: 0.02,
+        },
+        inset: 4e-3,
+        insert_time: 0.005,
+        speed: 0.037,
+        max_extension_ratio: 0.08,
+        sample_every: 0.01,
+        snapshots: vec![0.03, 0.05],
+        ..Default::default()
+    };
+    let run = |world: &mut tangle::World, rec: &mut PullRecord, keep: bool| {
+        let mut samples = Vec::new();
+        let mut snaps = Vec::new();
+        let done = pull.run_resumable(world, rec, |event, w, r| {
+            match event {
+                PullEvent::Snapshot(u) => snaps.push((u, w.step)),
+                PullEvent::Sample(_) if keep => samples.push((w.clone(), r.clone())),
+                PullEvent::Sample(_) => {}
+            }
+            true
+        });
+        assert!(done && rec.failure.is_none());
+        (samples, snaps)
+    };
+    let mut full = settled.clone();
+    let mut full_rec = PullRecord::default();
+    let (samples, full_snaps) = run(&mut full, &mut full_rec, true);
+    assert_eq!(
+        full_snaps.iter().map(|s| s.0).collect::<Vec<_>>(),
+        vec![0.03, 0.05]
+    );
+    // Sample k is u/L = 0.01·k; k = 3 and 5 continue right after a snapshot (at this speed the
+    // measured u/L of a sample falls short of the nominal one by the step rounding).
+    for k in [0, 2, 3, 5, 6] {
+        let (mut w, mut rec) = samples[k].clone();
+        assert!(Pull::in_progress(&w));
+        let (_, snaps) = run(&mut w, &mut rec, false);
+        let later: Vec<_> = full_snaps
+            .iter()
+            .filter(|s| s.0 > 0.01 * k as f64 + 1e-9)
+            .collect();
+        assert_eq!(
+            snaps.iter().collect::<Vec<_>>(),
+            later,
+            "snapshots after sample {k}"
+        );
+        assert_eq!(w.step, full.step, "from sample {k}");
+        assert!(
+            w.particles.position == full.particles.position
+                && w.particles.velocity == full.particles.velocity,
+            "from sample {k}: the state differs"
+        );
+        assert_eq!(
+            rec.force, full_rec.force,
+            "from sample {k}: the record differs"
+        );
+        assert_eq!(rec.max_force_sample, full_rec.max_force_sample);
+    }
+}
