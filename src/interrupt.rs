@@ -1,9 +1,10 @@
 //! Asked to stop: SIGTERM (SLURM's time-limit or preemption warning, `scancel`) or SIGINT
 //! (Ctrl-C) set one process-wide flag that the stages poll at their sampling points.
 //!
-//! A stage that can resume mid-way (vibration) writes a checkpoint there and returns; the others
-//! are abandoned (their outputs are written atomically, so nothing half-written is left) and rerun
-//! from their input on resume. Nothing is set unless [`install`] was called, so library users and
+//! A stage at a point it can resume from (a vibration sample, a pluviation check, a pull sample)
+//! writes a checkpoint there and returns; one that has not reached such a point yet (a pull's
+//! relaxations before its first sample) is abandoned (outputs are written atomically, so nothing
+//! half-written is left) and reruns from its input. Nothing is set unless [`install`] was called, so library users and
 //! tests are never interrupted behind their back.
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};

@@ -8,6 +8,7 @@
 pub mod execute;
 pub mod files;
 pub mod job;
+pub mod lock;
 pub mod progress;
 pub mod runner;
 pub mod slurm;

@@ -8,6 +8,7 @@
 use super::execute::{self, Stop};
 use super::files::{FileStatus, preflight, probe};
 use super::job::{Chain, JobGraph, StageKey};
+use super::lock::Lock;
 use super::progress::Progress;
 use super::spec::PipelineSpec;
 use crate::checkpoint::read_state;
@@ -104,7 +105,18 @@ fn run_stage(
 pub fn run(spec: &PipelineSpec, out: &Path, jobs: usize) -> Result<usize, RunError> {
     std::fs::create_dir_all(out)
         .map_err(|e| RunError::BadInput(format!("{}: cannot create: {e}", out.display())))?;
+    let _lock = Lock::acquire(&folder_lock(out), &mut |m| println!("{m}"))
+        .map_err(|e| RunError::BadInput(e.to_string()))?;
     let graph = JobGraph::new(spec, out);
+    for j in 0..graph.jobs.len() {
+        let path = job_lock(&graph, j);
+        if let Some(holder) = Lock::live_holder(&path) {
+            return Err(RunError::BadInput(format!(
+                "{} is held by {holder}: a task of this folder's sweep is running that job; wait for the sweep or choose another --out",
+                path.display()
+            )));
+        }
+    }
     let problems = preflight(&graph.chains);
     if !problems.is_empty() {
         return Err(RunError::BadInput(problems.join("\n")));
@@ -156,6 +168,19 @@ pub fn run(spec: &PipelineSpec, out: &Path, jobs: usize) -> Result<usize, RunErr
     }
 }
 
+/// The lock of a whole run on `out`.
+fn folder_lock(out: &Path) -> std::path::PathBuf {
+    out.join("tangle.lock")
+}
+
+/// The lock of job `j` alone (what a SLURM task takes): `<chain>/<stage>.lock`.
+fn job_lock(graph: &JobGraph, j: usize) -> std::path::PathBuf {
+    let job = &graph.jobs[j];
+    graph.chains[job.chain]
+        .dir
+        .join(format!("{}.lock", job.stage.name()))
+}
+
 fn interrupted_message(out: &Path) -> String {
     format!(
         "stopped on request; completed stages and vibration checkpoints are saved in {}; run the same command again to resume",
@@ -179,11 +204,19 @@ pub fn run_only(spec: &PipelineSpec, out: &Path, id: &str) -> Result<usize, RunE
     let chain = &graph.chains[graph.jobs[j].chain];
     std::fs::create_dir_all(out)
         .map_err(|e| RunError::BadInput(format!("{}: cannot create: {e}", out.display())))?;
+    if let Some(holder) = Lock::live_holder(&folder_lock(out)) {
+        return Err(RunError::BadInput(format!(
+            "{} is held by {holder}: a whole run is writing this folder; wait for it or choose another --out",
+            folder_lock(out).display()
+        )));
+    }
+    create_dirs(std::slice::from_ref(chain))?;
+    let _lock = Lock::acquire(&job_lock(&graph, j), &mut |m| println!("{m}"))
+        .map_err(|e| RunError::BadInput(e.to_string()))?;
     let problems = preflight(std::slice::from_ref(chain));
     if !problems.is_empty() {
         return Err(RunError::BadInput(problems.join("\n")));
     }
-    create_dirs(std::slice::from_ref(chain))?;
     // Probe after the preflight: it may have set a corrupt file aside.
     if is_done(&graph, j) {
         println!("nothing to do: {id} is up to date in {}", out.display());

@@ -5,6 +5,7 @@ mod branching;
 mod common;
 mod grid_axis;
 mod interrupt;
+mod lock;
 mod midway;
 mod resume;
 mod rigid;

@@ -1,0 +1,193 @@
+//! One writer per output: a lock file naming its holder (pid, host, start time, command).
+//!
+//! `tangle run` locks its whole output folder (`<out>/tangle.lock`); a SLURM task, which runs one
+//! job (`--only`), locks that job alone (`<chain>/<stage>.lock`), so the tasks of one sweep run
+//! side by side while a second sweep, or a local run, on the same folder is refused. A lock whose
+//! holder is gone (same host, no such process) is stale and taken over, with a message.
+
+use serde::{Deserialize, Serialize};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Who holds a lock.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Holder {
+    /// Process id.
+    pub pid: u32,
+    /// Host name.
+    pub host: String,
+    /// Start time, seconds since the Unix epoch.
+    pub started: u64,
+    /// The command line.
+    pub command: String,
+}
+
+impl Holder {
+    /// This process.
+    pub fn me() -> Self {
+        Holder {
+            pid: std::process::id(),
+            host: host_name(),
+            started: std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0, |d| d.as_secs()),
+            command: std::env::args().collect::<Vec<_>>().join(" "),
+        }
+    }
+
+    /// Whether the holder is certainly gone: on this host, and no process has its pid.
+    pub fn is_gone(&self) -> bool {
+        self.host == host_name() && !Path::new(&format!("/proc/{}", self.pid)).exists()
+    }
+}
+
+impl std::fmt::Display for Holder {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "pid {} on {} since {} (unix time; `{}`)",
+            self.pid, self.host, self.started, self.command
+        )
+    }
+}
+
+/// This machine's name.
+pub fn host_name() -> String {
+    std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .or_else(|_| std::fs::read_to_string("/etc/hostname"))
+        .map(|s| s.trim().to_string())
+        .unwrap_or_else(|_| "unknown".into())
+}
+
+/// A held lock; dropping it releases it.
+#[derive(Debug)]
+pub struct Lock {
+    path: PathBuf,
+}
+
+/// Why a lock was not taken.
+#[derive(Debug, thiserror::Error)]
+pub enum LockError {
+    /// Another live (or unverifiable) process holds it.
+    #[error(
+        "{path} is held by {holder}: another tangle is writing there; wait for it, stop it, or choose another --out (delete the lock only if that process is gone)"
+    )]
+    Held {
+        /// The lock file.
+        path: String,
+        /// Its holder.
+        holder: Holder,
+    },
+    /// The lock file could not be made or read.
+    #[error("{path}: cannot lock: {message}")]
+    Io {
+        /// The lock file.
+        path: String,
+        /// The cause.
+        message: String,
+    },
+}
+
+impl Lock {
+    /// Takes the lock at `path`, taking over a stale one (saying so through `say`).
+    pub fn acquire(path: &Path, say: &mut dyn FnMut(&str)) -> Result<Lock, LockError> {
+        let io = |e: std::io::Error| LockError::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        };
+        for _ in 0..3 {
+            match std::fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(path)
+            {
+                Ok(mut f) => {
+                    let text = serde_json::to_string(&Holder::me()).expect("holder serialises");
+                    f.write_all(text.as_bytes())
+                        .and_then(|_| f.sync_all())
+                        .map_err(io)?;
+                    return Ok(Lock {
+                        path: path.to_path_buf(),
+                    });
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                    let Some(holder) = Self::holder(path) else {
+                        // Being written this instant, or left empty by a crash mid-write.
+                        std::thread::sleep(std::time::Duration::from_millis(200));
+                        if Self::holder(path).is_none() && path.exists() {
+                            say(&format!("{}: unreadable lock, taken over", path.display()));
+                            let _ = std::fs::remove_file(path);
+                        }
+                        continue;
+                    };
+                    if !holder.is_gone() {
+                        return Err(LockError::Held {
+                            path: path.display().to_string(),
+                            holder,
+                        });
+                    }
+                    say(&format!(
+                        "{}: stale lock of {holder} (that process is gone); taken over",
+                        path.display()
+                    ));
+                    let _ = std::fs::remove_file(path);
+                }
+                Err(e) => return Err(io(e)),
+            }
+        }
+        Err(LockError::Io {
+            path: path.display().to_string(),
+            message: "could not take the lock (it keeps changing hands)".into(),
+        })
+    }
+
+    /// The holder recorded in the lock file at `path`, if it reads.
+    pub fn holder(path: &Path) -> Option<Holder> {
+        serde_json::from_str(&std::fs::read_to_string(path).ok()?).ok()
+    }
+
+    /// The live holder of the lock at `path`, if any (a stale or absent lock has none).
+    pub fn live_holder(path: &Path) -> Option<Holder> {
+        Self::holder(path).filter(|h| !h.is_gone())
+    }
+}
+
+impl Drop for Lock {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.path);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_lock_is_exclusive_and_a_stale_one_is_taken_over() {
+        let dir = std::env::temp_dir().join(format!("tangle-lock-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("tangle.lock");
+        let mut said = Vec::new();
+        let lock = Lock::acquire(&path, &mut |m| said.push(m.to_string())).unwrap();
+        assert_eq!(Lock::holder(&path).unwrap().pid, std::process::id());
+        let e = Lock::acquire(&path, &mut |_| {}).unwrap_err().to_string();
+        assert!(e.contains(&format!("pid {}", std::process::id())), "{e}");
+        drop(lock);
+        assert!(!path.exists(), "dropping releases it");
+
+        // A holder on this host whose process has ended.
+        let mut child = std::process::Command::new("true").spawn().unwrap();
+        let dead = child.id();
+        child.wait().unwrap();
+        let stale = Holder {
+            pid: dead,
+            ..Holder::me()
+        };
+        std::fs::write(&path, serde_json::to_string(&stale).unwrap()).unwrap();
+        assert!(Lock::live_holder(&path).is_none());
+        let lock = Lock::acquire(&path, &mut |m| said.push(m.to_string())).unwrap();
+        assert!(said.iter().any(|m| m.contains("stale lock")), "{said:?}");
+        drop(lock);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
