@@ -123,6 +123,8 @@ pub fn pluviation(
         .with_messages(|m| say(progress, chain, m))
         .with_checkpoints(policy.every_seconds, |_, w, series| save(w, series));
     let result = drive(&chain.pluviation, &mut world, &mut ctx);
+    // Held until the state is saved: the context's mark ends with it.
+    let _saving = crate::interrupt::Checkpointing::enter();
     drop(ctx);
     let series = match result {
         Ok(series) => series,
@@ -325,6 +327,8 @@ pub fn pull(
             )
         });
     let result = drive(&chain.pull, &mut world, &mut ctx);
+    // Held until the state is saved: the context's mark ends with it.
+    let _saving = crate::interrupt::Checkpointing::enter();
     drop(ctx);
     bar.done();
     let series = match result {

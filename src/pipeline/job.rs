@@ -89,7 +89,7 @@ fn json<T: Serialize>(v: &T) -> String {
 }
 
 impl Chain {
-    /// Expands a spec into its chains under `out`: further axes slowest, then θ, then seed.
+    /// Expands a spec into its chains under `out`: further axes slowest (by key), then θ, then seed.
     /// The spec must have passed [`PipelineSpec::normalise`] (which checks every grid point).
     pub fn expand(spec: &PipelineSpec, out: &Path) -> Vec<Chain> {
         let mut chains = Vec::new();

@@ -20,6 +20,31 @@ pub struct Holder {
     pub started: u64,
     /// The command line.
     pub command: String,
+    /// The SLURM job and array task (`SLURM_JOB_ID`, `SLURM_ARRAY_TASK_ID`) it ran in, if any:
+    /// a requeued task, on whatever node, takes over its own earlier lock.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub slurm_task: Option<String>,
+}
+
+/// This process's SLURM job and array task, if it runs in one.
+fn slurm_task() -> Option<String> {
+    let job = std::env::var("SLURM_JOB_ID").ok()?;
+    let task = std::env::var("SLURM_ARRAY_TASK_ID").unwrap_or_default();
+    Some(format!("{job}_{task}"))
+}
+
+/// The locks this process holds, so a stop that ends the process can release them.
+static HELD: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+
+/// Releases every lock this process holds (before `std::process::exit`, which runs no drops).
+pub fn release_all() {
+    for p in HELD
+        .lock()
+        .map(|mut h| std::mem::take(&mut *h))
+        .unwrap_or_default()
+    {
+        let _ = std::fs::remove_file(p);
+    }
 }
 
 impl Holder {
@@ -32,12 +57,15 @@ impl Holder {
                 .duration_since(std::time::UNIX_EPOCH)
                 .map_or(0, |d| d.as_secs()),
             command: std::env::args().collect::<Vec<_>>().join(" "),
+            slurm_task: slurm_task(),
         }
     }
 
-    /// Whether the holder is certainly gone: on this host, and no process has its pid.
+    /// Whether the holder is certainly gone: on this host with no process of its pid, or an
+    /// earlier run of this very SLURM task (requeued: the lock is its own).
     pub fn is_gone(&self) -> bool {
-        self.host == host_name() && !Path::new(&format!("/proc/{}", self.pid)).exists()
+        (self.host == host_name() && !Path::new(&format!("/proc/{}", self.pid)).exists())
+            || (self.slurm_task.is_some() && self.slurm_task == slurm_task())
     }
 }
 
@@ -154,7 +182,15 @@ impl Lock {
 
 impl Drop for Lock {
     fn drop(&mut self) {
-        let _ = std::fs::remove_file(&self.path);
+        if let Ok(mut h) = HELD.lock() {
+            h.retain(|p| p != &self.path);
+        }
+        // Only our own: a lock taken over meanwhile is not ours to remove.
+        if Self::holder(&self.path)
+            .is_some_and(|h| h.pid == std::process::id() && h.host == host_name())
+        {
+            let _ = std::fs::remove_file(&self.path);
+        }
     }
 }
 

@@ -183,7 +183,7 @@ fn job_lock(graph: &JobGraph, j: usize) -> std::path::PathBuf {
 
 fn interrupted_message(out: &Path) -> String {
     format!(
-        "stopped on request; completed stages and vibration checkpoints are saved in {}; run the same command again to resume",
+        "stopped on request; completed stages and checkpoints are saved in {}; run the same command again to resume",
         out.display()
     )
 }
@@ -204,15 +204,16 @@ pub fn run_only(spec: &PipelineSpec, out: &Path, id: &str) -> Result<usize, RunE
     let chain = &graph.chains[graph.jobs[j].chain];
     std::fs::create_dir_all(out)
         .map_err(|e| RunError::BadInput(format!("{}: cannot create: {e}", out.display())))?;
+    create_dirs(std::slice::from_ref(chain))?;
+    // The job's lock first, then the folder's check: a whole run starting in between sees it.
+    let _lock = Lock::acquire(&job_lock(&graph, j), &mut |m| println!("{m}"))
+        .map_err(|e| RunError::BadInput(e.to_string()))?;
     if let Some(holder) = Lock::live_holder(&folder_lock(out)) {
         return Err(RunError::BadInput(format!(
             "{} is held by {holder}: a whole run is writing this folder; wait for it or choose another --out",
             folder_lock(out).display()
         )));
     }
-    create_dirs(std::slice::from_ref(chain))?;
-    let _lock = Lock::acquire(&job_lock(&graph, j), &mut |m| println!("{m}"))
-        .map_err(|e| RunError::BadInput(e.to_string()))?;
     let problems = preflight(std::slice::from_ref(chain));
     if !problems.is_empty() {
         return Err(RunError::BadInput(problems.join("\n")));
@@ -309,7 +310,16 @@ pub fn status(spec: &PipelineSpec, out: &Path) -> Vec<String> {
     let mut lines = Vec::new();
     for c in Chain::expand(spec, out) {
         let mut pluviation = word(&probe(&c.pluviation_file(), &c.pluviation_hash()));
-        if let FileStatus::Valid(_) = probe(&c.pluviation_checkpoint(), &c.pluviation_hash()) {
+        let done = matches!(
+            probe(&c.pluviation_file(), &c.pluviation_hash()),
+            FileStatus::Valid(_)
+        );
+        if !done
+            && matches!(
+                probe(&c.pluviation_checkpoint(), &c.pluviation_hash()),
+                FileStatus::Valid(_)
+            )
+        {
             let t = read_state(&c.pluviation_checkpoint()).map_or(f64::NAN, |s| s.world.time);
             pluviation = format!("partial: checkpoint at t = {t:.4} s");
         }
@@ -328,7 +338,10 @@ pub fn status(spec: &PipelineSpec, out: &Path) -> Vec<String> {
         lines.push(format!("{}: vibration {}", c.label(), vib.join(", ")));
         for &n in &c.cycles {
             let mut pull = word(&probe(&c.pull_file(n), &c.pull_hash()));
-            if let FileStatus::Valid(m) = probe(&c.pull_checkpoint(n), &c.pull_hash()) {
+            let done = matches!(probe(&c.pull_file(n), &c.pull_hash()), FileStatus::Valid(_));
+            if let (false, FileStatus::Valid(m)) =
+                (done, probe(&c.pull_checkpoint(n), &c.pull_hash()))
+            {
                 pull = format!(
                     "partial: checkpoint at u/L = {:.3}/{}",
                     m.extension_ratio, c.pull.max_extension_ratio

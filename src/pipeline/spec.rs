@@ -31,7 +31,7 @@ pub struct Grid {
     pub cycles: Vec<u64>,
     /// Realisation seeds.
     pub seeds: Vec<u64>,
-    /// Further axes, in the order written: a dotted key of `[model]`, `[pluviation]`,
+    /// Further axes, ordered by key: a dotted key of `[model]`, `[pluviation]`,
     /// `[vibration]` or `[pull]` (e.g. `"pluviation.staple.leg_length"`) and its values.
     pub axes: Vec<GridAxis>,
 }
@@ -98,7 +98,10 @@ impl TryFrom<toml::Table> for Grid {
                     AXIS_TABLES.join("], [")
                 ));
             }
-            if DERIVED_KEYS.contains(&key.as_str()) {
+            if DERIVED_KEYS
+                .iter()
+                .any(|d| key == *d || key.starts_with(&format!("{d}.")))
+            {
                 return Err(format!(
                     "[grid] \"{key}\" cannot be an axis: the pipeline sets it (use theta_deg, seeds or cycles)"
                 ));
@@ -314,6 +317,12 @@ impl PipelineSpec {
                 "[pluviation] staples = 0: at least one staple is needed (allowed: >= 1)".into(),
             );
         }
+        if !(self.checkpoint.every_seconds >= 0.0) {
+            return Err(format!(
+                "[checkpoint] every_seconds = {} must be >= 0 (inf: only every_cycles and stops)",
+                self.checkpoint.every_seconds
+            ));
+        }
         if self.checkpoint.every_cycles == 0 {
             return Err("[checkpoint] every_cycles must be >= 1".into());
         }
@@ -327,6 +336,11 @@ impl PipelineSpec {
                 format!(" (at grid point {})", point_label(&point))
             };
             scene.validate().map_err(|e| format!("{e}{at}"))?;
+            if scene.pluviation.staples == 0 && scene.pluviation.initial.is_empty() {
+                return Err(format!(
+                    "[pluviation] staples = 0{at}: at least one staple is needed (allowed: >= 1)"
+                ));
+            }
         }
         Ok(())
     }
@@ -341,7 +355,7 @@ impl PipelineSpec {
         }
     }
 
-    /// Every combination of the further axes' values, first axis slowest (one empty point
+    /// Every combination of the further axes' values, first axis (by key) slowest (one empty point
     /// when the grid has none).
     pub fn grid_points(&self) -> Vec<GridPoint> {
         let mut points: Vec<GridPoint> = vec![Vec::new()];

@@ -145,7 +145,7 @@ impl Record for PullRecord {
         column!(scalar "separation", "m", separation),
         column!(scalar "speed", "m/s", speed),
         column!(scalar "max_force_sample", "1", max_force_sample),
-        column!("tension_at_max_force", "N", tension_at_max_force),
+        column!(per_staple "tension_at_max_force", "N", tension_at_max_force),
     ];
 
     fn extra_columns(&self) -> Vec<(String, String, Vec<f64>)> {

@@ -15,10 +15,14 @@ pub struct Column<R> {
     pub get: fn(&R) -> Vec<f64>,
     /// Sets it in `r` from stored values.
     pub set: fn(&mut R, &[f64]),
+    /// One value per sample (a CSV column); false for scalars and per-staple lists.
+    pub sampled: bool,
 }
 
-/// A column of a record's `Vec<f64>` field, or (`scalar`) of one value: `column!("time", "s",
-/// time)`, `column!(scalar "packing_fraction", "1", packing_fraction)`.
+/// A column of a record's `Vec<f64>` field sampled with the record, of (`per_staple`) a list
+/// that is not, or (`scalar`) of one value: `column!("time", "s", time)`,
+/// `column!(per_staple "tension", "N", tension)`, `column!(scalar "packing_fraction", "1",
+/// packing_fraction)`.
 #[macro_export]
 macro_rules! column {
     ($name:literal, $units:literal, $($field:ident).+) => {
@@ -27,6 +31,16 @@ macro_rules! column {
             units: $units,
             get: |r| r.$($field).+.clone(),
             set: |r, v| r.$($field).+ = v.to_vec(),
+            sampled: true,
+        }
+    };
+    (per_staple $name:literal, $units:literal, $($field:ident).+) => {
+        $crate::stage::record::Column {
+            name: $name,
+            units: $units,
+            get: |r| r.$($field).+.clone(),
+            set: |r, v| r.$($field).+ = v.to_vec(),
+            sampled: false,
         }
     };
     (scalar $name:literal, $units:literal, $($field:ident).+) => {
@@ -35,6 +49,7 @@ macro_rules! column {
             units: $units,
             get: |r| vec![r.$($field).+ as f64],
             set: |r, v| r.$($field).+ = v.first().copied().unwrap_or_default() as _,
+            sampled: false,
         }
     };
 }
@@ -81,13 +96,12 @@ pub trait Record: Default + 'static {
         r
     }
 
-    /// The record's sampled columns (declared ones as long as the first) as CSV text.
+    /// The record's sampled columns as CSV text.
     fn csv(&self) -> String {
-        let rows = Self::COLUMNS.first().map_or(0, |c| (c.get)(self).len());
         let columns: Vec<(String, Vec<f64>)> = Self::COLUMNS
             .iter()
+            .filter(|c| c.sampled)
             .map(|c| (csv_header(c.name, c.units), (c.get)(self)))
-            .filter(|c| c.1.len() == rows)
             .collect();
         csv_text(&columns)
     }

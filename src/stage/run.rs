@@ -99,7 +99,8 @@ impl<'a> StageContext<'a> {
         f: impl FnMut(f64, &World, &Series) -> Result<(), String> + 'a,
     ) -> Self {
         self.checkpoints = Some(Checkpoints {
-            every: std::time::Duration::from_secs_f64(every_seconds.max(0.0)),
+            every: std::time::Duration::try_from_secs_f64(every_seconds.max(0.0))
+                .unwrap_or(std::time::Duration::MAX),
             last: std::time::Instant::now(),
             save: Box::new(f),
             guard: None,

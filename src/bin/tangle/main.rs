@@ -48,13 +48,18 @@ fn stop_on_signals() -> anyhow::Result<()> {
         while !tangle::interrupt::requested() {
             std::thread::sleep(std::time::Duration::from_millis(100));
         }
-        eprintln!("tangle: stop requested; saving vibration checkpoints before exiting");
+        eprintln!("tangle: stop requested; saving checkpoints before exiting");
         loop {
             std::thread::sleep(std::time::Duration::from_millis(100));
             if !tangle::interrupt::checkpointing() {
-                // Give the runner a moment to report and exit by itself.
+                // Give the runner a moment to report and exit by itself (a stage may start
+                // saving in that moment: then wait for it).
                 std::thread::sleep(std::time::Duration::from_millis(500));
+                if tangle::interrupt::checkpointing() {
+                    continue;
+                }
                 eprintln!("tangle: stopped on request; run the same command again to resume");
+                tangle::pipeline::lock::release_all();
                 std::process::exit(tangle::interrupt::EXIT_INTERRUPTED);
             }
         }
