@@ -77,5 +77,21 @@ fn the_cycle_check_finds_a_cycle_through_a_reexport() {
         !report.contains("m/mod.rs"),
         "a re-export is not a use: {report}"
     );
+
+    // A parent using its child by a 2018-style path, the child naming the parent's item.
+    std::fs::write(dir.join("a.rs"), "pub struct A;\n").unwrap();
+    std::fs::write(dir.join("m/mod.rs"), "mod b;\nuse b::f;\npub struct S;\n").unwrap();
+    std::fs::write(dir.join("m/b.rs"), "pub fn f() -> super::S { super::S }\n").unwrap();
+    let o = Command::new("python3")
+        .arg(root.join("tools/import_cycles.py"))
+        .arg(&dir)
+        .output()
+        .unwrap();
+    let report = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(1), "{report}");
+    assert!(
+        report.contains("m/mod.rs") && report.contains("m/b.rs"),
+        "{report}"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }

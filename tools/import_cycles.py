@@ -2,8 +2,8 @@
 """Finds import cycles between the source files of a Rust crate.
 
 An edge A -> B means file A names an item of file B through a `crate::` or `super::` path
-(a `use` or a qualified name), with re-exports (`pub use`) followed to the file that defines
-the item. A module's own `mod` declarations and re-exports of its children are not edges: they
+(a `use` or a qualified name; a 2018-style `use child::x` from a parent counts too), with
+re-exports (`pub use`) followed to the file that defines the item. Unit-test modules are left out. A module's own `mod` declarations and re-exports of its children are not edges: they
 are the module tree, not a dependency. Prints every cycle (strongly connected component of more
 than one file) and exits 1 if there is any.
 
@@ -95,7 +95,12 @@ def absolute(module, path):
 
 def main():
     mods = module_files()
-    texts = {m: strip_comments(open(f).read()) for m, f in mods.items()}
+    # Unit-test modules (`#[cfg(test)] mod tests`, last in a file here) are left out: their
+    # `super::*` is the file itself, and tests are not part of the library's layering.
+    texts = {
+        m: strip_comments(re.split(r"#\[cfg\(test\)\]\s*mod tests", open(f).read())[0])
+        for m, f in mods.items()
+    }
     # Re-exports: (module, name) -> absolute path it stands for.
     reexports = {}
     for m, text in texts.items():
@@ -126,7 +131,10 @@ def main():
         children = {c for c in mods if len(c) == len(m) + 1 and c[: len(m)] == m}
         for is_pub, p in paths_in(text):
             if p[0] not in ("crate", "super", "self"):
-                continue
+                # A 2018-style path from a child module (`use verlet::drift`).
+                if m + (p[0],) not in mods:
+                    continue
+                p = ["self"] + p
             a = absolute(m, p)
             if not a:
                 continue
