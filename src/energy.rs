@@ -20,12 +20,7 @@ pub struct Energy {
 
 /// Total kinetic energy, translation and spin, J.
 pub fn kinetic_energy(world: &World) -> f64 {
-    sphere_kinetic_energy(&world.particles)
-}
-
-/// Translational plus spin kinetic energy of spheres, J.
-pub fn sphere_kinetic_energy(p: &crate::particles::Particles) -> f64 {
-    p.kinetic_energy()
+    world.particles.kinetic_energy()
 }
 
 impl Energy {

@@ -18,20 +18,26 @@ fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
     }
 }
 
-#[test]
-fn no_source_file_imports_one_that_imports_it_back() {
+/// Runs `tools/import_cycles.py` on the source tree `dir`: (exit code, stdout and stderr).
+fn cycle_check(dir: &Path) -> (Option<i32>, String) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let o = Command::new("python3")
         .arg(root.join("tools/import_cycles.py"))
-        .arg(root.join("src"))
+        .arg(dir)
         .output()
         .expect("python3 runs tools/import_cycles.py");
-    let report = String::from_utf8_lossy(&o.stdout);
-    assert!(
-        o.status.success(),
-        "{report}{}",
+    let report = format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
         String::from_utf8_lossy(&o.stderr)
     );
+    (o.status.code(), report)
+}
+
+#[test]
+fn no_source_file_imports_one_that_imports_it_back() {
+    let (code, report) = cycle_check(&Path::new(env!("CARGO_MANIFEST_DIR")).join("src"));
+    assert_eq!(code, Some(0), "{report}");
     assert!(report.contains("no import cycles"), "{report}");
 }
 
@@ -61,14 +67,8 @@ fn the_cycle_check_finds_a_cycle_through_a_reexport() {
     std::fs::write(dir.join("a.rs"), "use crate::m::B;\npub struct A;\n").unwrap();
     std::fs::write(dir.join("m/mod.rs"), "pub mod b;\npub use b::B;\n").unwrap();
     std::fs::write(dir.join("m/b.rs"), "pub struct B(crate::a::A);\n").unwrap();
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let o = Command::new("python3")
-        .arg(root.join("tools/import_cycles.py"))
-        .arg(&dir)
-        .output()
-        .unwrap();
-    let report = String::from_utf8_lossy(&o.stdout);
-    assert_eq!(o.status.code(), Some(1), "{report}");
+    let (code, report) = cycle_check(&dir);
+    assert_eq!(code, Some(1), "{report}");
     assert!(
         report.contains("a.rs") && report.contains("m/b.rs"),
         "{report}"
@@ -82,13 +82,8 @@ fn the_cycle_check_finds_a_cycle_through_a_reexport() {
     std::fs::write(dir.join("a.rs"), "pub struct A;\n").unwrap();
     std::fs::write(dir.join("m/mod.rs"), "mod b;\nuse b::f;\npub struct S;\n").unwrap();
     std::fs::write(dir.join("m/b.rs"), "pub fn f() -> super::S { super::S }\n").unwrap();
-    let o = Command::new("python3")
-        .arg(root.join("tools/import_cycles.py"))
-        .arg(&dir)
-        .output()
-        .unwrap();
-    let report = String::from_utf8_lossy(&o.stdout);
-    assert_eq!(o.status.code(), Some(1), "{report}");
+    let (code, report) = cycle_check(&dir);
+    assert_eq!(code, Some(1), "{report}");
     assert!(
         report.contains("m/mod.rs") && report.contains("m/b.rs"),
         "{report}"

@@ -192,18 +192,19 @@ impl Pluviation {
     /// Runs `world` until the bed settles; returns the record.
     pub fn settle(&self, world: &mut World) -> Result<PluviationRecord, PluviationError> {
         let mut rec = PluviationRecord::default();
-        self.settle_resumable(world, &mut rec, |_, _| true)?;
+        self.settle_resumable(world, &mut rec, |_, _, _| true)?;
         Ok(rec)
     }
 
     /// Settles `world` into `rec`, or continues a settling whose checks so far are in `rec`
-    /// (`world` saved at one of them), calling `on_check(world, rec)` at every check: a point it
-    /// can be saved at and continued from, where returning false stops it (`Ok(false)`).
+    /// (`world` saved at one of them), calling `on_check(world, header, checks)` at every check
+    /// (the record so far is `header` with `settle: checks`): a point it can be saved at and
+    /// continued from, where returning false stops it (`Ok(false)`).
     pub fn settle_resumable(
         &self,
         world: &mut World,
         rec: &mut PluviationRecord,
-        mut on_check: impl FnMut(&World, &PluviationRecord) -> bool,
+        mut on_check: impl FnMut(&World, &PluviationRecord, &SettleRecord) -> bool,
     ) -> Result<bool, PluviationError> {
         if rec.settle.time.is_empty() {
             // Nothing has settled before the highest sphere could have fallen to the bottom.
@@ -224,19 +225,15 @@ impl Pluviation {
         let mut stepper = crate::Stepper::new(world);
         let (start, min_time) = (rec.settle_start, rec.settle_min_time);
         let mut settle = std::mem::take(&mut rec.settle);
+        // What the record holds besides the checks (cheap: its checks are in `settle`).
+        let header = rec.clone();
         let done = self.settling.run_resumable(
             world,
             &mut stepper,
             min_time,
             start,
             &mut settle,
-            |w, s| {
-                let partial = PluviationRecord {
-                    settle: s.clone(),
-                    ..rec.clone()
-                };
-                on_check(w, &partial)
-            },
+            |w, s| on_check(w, &header, s),
         );
         rec.settle = settle;
         rec.steps = world.step - rec.settle_start_step;
@@ -303,14 +300,19 @@ impl Stage for Pluviation {
             .map(|s| PluviationRecord::from_series(&s))
             .unwrap_or_default();
         let total = self.settling.max_time;
-        let done = self.settle_resumable(world, &mut rec, |w, r| {
+        let done = self.settle_resumable(world, &mut rec, |w, header, checks| {
             ctx.resumable();
-            ctx.progress(w.time - r.settle_start, total);
+            ctx.progress(w.time - header.settle_start, total);
             if ctx.stop_requested() || ctx.failed() {
                 return false;
             }
             if ctx.checkpoint_due() {
-                ctx.checkpoint(w.time - r.settle_start, w, &r.series());
+                // The record is put together for a checkpoint only, not at every check.
+                let r = PluviationRecord {
+                    settle: checks.clone(),
+                    ..header.clone()
+                };
+                ctx.checkpoint(w.time - header.settle_start, w, &r.series());
             }
             true
         });
