@@ -17,11 +17,19 @@ pub const EXIT_INTERRUPTED: i32 = 3;
 static REQUESTED: LazyLock<Arc<AtomicBool>> = LazyLock::new(|| Arc::new(AtomicBool::new(false)));
 static CHECKPOINTING: AtomicUsize = AtomicUsize::new(0);
 
-/// Routes SIGTERM and SIGINT to the stop flag (call once, from the binary).
+/// Routes SIGTERM and SIGINT to the stop flag and turns SIGXFSZ into a failed write (call once,
+/// from the binary).
 pub fn install() -> std::io::Result<()> {
     for sig in [signal_hook::consts::SIGTERM, signal_hook::consts::SIGINT] {
         signal_hook::flag::register(sig, Arc::clone(&REQUESTED))?;
     }
+    // A write past the file-size limit (`ulimit -f`) would otherwise kill the process with
+    // SIGXFSZ, mid-write and without a word; caught, the write fails with EFBIG instead, and
+    // the stage stops with a message naming the file, its previous checkpoint intact.
+    signal_hook::flag::register(
+        signal_hook::consts::SIGXFSZ,
+        Arc::new(AtomicBool::new(false)),
+    )?;
     Ok(())
 }
 

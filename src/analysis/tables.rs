@@ -8,10 +8,11 @@ pub(super) fn files(dir: &Path, prefix: &str) -> Vec<PathBuf> {
         .map(|r| r.filter_map(|e| e.ok().map(|e| e.path())).collect())
         .unwrap_or_default();
     v.retain(|p| {
-        p.file_name().is_some_and(|n| {
-            let n = n.to_string_lossy();
-            crate::pipeline::job::is_state_file(&n) && n.starts_with(prefix)
-        })
+        p.is_file()
+            && p.file_name().is_some_and(|n| {
+                let n = n.to_string_lossy();
+                crate::pipeline::job::is_state_file(&n) && n.starts_with(prefix)
+            })
     });
     v.sort();
     v

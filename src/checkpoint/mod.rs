@@ -10,7 +10,10 @@ pub mod read;
 pub mod state;
 
 pub use read::{read_meta, read_state};
-pub use state::{Series, StateFile, StateMeta, write_diagnostic, write_state};
+pub use state::{
+    Series, StateFile, StateMeta, previous_checkpoint, temporary, write_checkpoint,
+    write_diagnostic, write_state,
+};
 
 /// Version of the layout; bumped on any incompatible change.
 pub const SCHEMA_VERSION: u32 = 1;

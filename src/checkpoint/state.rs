@@ -92,8 +92,38 @@ fn canonical_contacts(c: &ContactStore) -> ContactStore {
 pub(super) fn h5err(path: &Path) -> impl Fn(hdf5::Error) -> CheckpointError + '_ {
     move |e| CheckpointError::Hdf5 {
         path: path.display().to_string(),
-        message: e.to_string(),
+        message: tidy(&e.to_string()),
     }
+}
+
+/// HDF5's message for a failed operation cut to what a user can act on: its first clause, and
+/// for a failed system call the operating system's cause with a hint (the raw message also
+/// carries buffer addresses, byte counts and a time stamp over several lines).
+fn tidy(message: &str) -> String {
+    let head = message
+        .split(": time = ")
+        .next()
+        .unwrap_or(message)
+        .lines()
+        .next()
+        .unwrap_or("")
+        .trim();
+    let errno = |key: &str| {
+        let rest = &message[message.find(key)? + key.len()..];
+        Some(rest[..rest.find([',', '\''])?].trim().to_string())
+    };
+    let (Some(code), Some(cause)) = (errno("errno = "), errno("error message = '")) else {
+        return head.to_string();
+    };
+    let hint = match code.as_str() {
+        "28" => " (the disk is full: free space, or choose another --out)",
+        "122" => " (over the disk quota: free space, or choose another --out)",
+        "30" => " (the file system is read-only)",
+        "27" => " (over the file size limit: see `ulimit -f`)",
+        "13" => " (no permission to write there)",
+        _ => "",
+    };
+    format!("{head}: {cause}, errno {code}{hint}")
 }
 
 fn vls(s: &str) -> VarLenUnicode {
@@ -110,9 +140,20 @@ fn attr_num<T: H5Type>(loc: &hdf5::Location, name: &str, value: T) -> hdf5::Resu
     loc.new_attr::<T>().create(name)?.write_scalar(&value)
 }
 
+/// A dataset builder that checksums its data (Fletcher-32, verified by HDF5 on every read, so a
+/// damaged file is refused instead of read as garbage numbers); a checksum needs a chunked
+/// layout, one chunk for the whole dataset. Empty datasets cannot be chunked and carry none.
+fn checked(g: &Group, shape: &[usize]) -> hdf5::DatasetBuilder {
+    let mut b = g.new_dataset_builder();
+    if shape.iter().all(|&n| n > 0) {
+        b = b.chunk(shape.to_vec()).fletcher32();
+    }
+    b
+}
+
 fn ds1<T: H5Type + Clone>(g: &Group, name: &str, data: &[T], units: &str) -> hdf5::Result<()> {
     let arr = Array1::from_iter(data.iter().cloned());
-    let ds = g.new_dataset_builder().with_data(&arr).create(name)?;
+    let ds = checked(g, &[data.len()]).with_data(&arr).create(name)?;
     attr_str(&ds, "units", units)
 }
 
@@ -125,7 +166,7 @@ fn ds2(
     units: &str,
 ) -> hdf5::Result<()> {
     let arr = Array2::from_shape_vec((rows, cols), flat).expect("shape matches");
-    let ds = g.new_dataset_builder().with_data(&arr).create(name)?;
+    let ds = checked(g, &[rows, cols]).with_data(&arr).create(name)?;
     attr_str(&ds, "units", units)
 }
 
@@ -170,19 +211,68 @@ pub fn write_state(
             ),
         });
     }
-    let tmp = path.with_extension("h5.tmp");
+    write_atomically(path, None, world, meta, series)
+}
+
+/// Writes a checkpoint to `path` as [`write_state`] does, first moving the checkpoint it replaces
+/// to [`previous_checkpoint`]`(path)`: should the newest one be found damaged, a run resumes
+/// from the one before. A kill between the two renames leaves only the previous one, which is
+/// what a resume then uses.
+pub fn write_checkpoint(
+    path: &Path,
+    world: &World,
+    meta: &StateMeta,
+    series: &[Series],
+) -> Result<(), CheckpointError> {
+    write_atomically(path, Some(&previous_checkpoint(path)), world, meta, series)
+}
+
+/// Where [`write_checkpoint`] keeps the checkpoint before the newest: `<stem>checkpoint.h5` →
+/// `<stem>previous_checkpoint.h5`.
+pub fn previous_checkpoint(path: &Path) -> std::path::PathBuf {
+    let name = path
+        .file_name()
+        .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+    let stem = name.strip_suffix("checkpoint.h5").unwrap_or(&name);
+    path.with_file_name(format!("{stem}previous_checkpoint.h5"))
+}
+
+/// The temporary file a state is written to before its rename.
+pub fn temporary(path: &Path) -> std::path::PathBuf {
+    path.with_extension("h5.tmp")
+}
+
+fn write_atomically(
+    path: &Path,
+    keep_previous: Option<&Path>,
+    world: &World,
+    meta: &StateMeta,
+    series: &[Series],
+) -> Result<(), CheckpointError> {
+    let tmp = temporary(path);
     let _ = std::fs::remove_file(&tmp);
-    write_file(&tmp, world, meta, series).map_err(h5err(path))?;
     let io = |source| CheckpointError::Io {
         path: path.display().to_string(),
         source,
     };
-    std::fs::File::open(&tmp)
-        .and_then(|f| f.sync_all())
-        .map_err(io)?;
+    let written = write_file(&tmp, world, meta, series)
+        .map_err(h5err(path))
+        .and_then(|()| {
+            std::fs::File::open(&tmp)
+                .and_then(|f| f.sync_all())
+                .map_err(io)
+        });
+    if let Err(e) = written {
+        // A full disk or a quota is where writes fail: give back the space of the partial file.
+        let _ = std::fs::remove_file(&tmp);
+        return Err(e);
+    }
+    if let Some(prev) = keep_previous.filter(|_| path.exists()) {
+        std::fs::rename(path, prev).map_err(io)?;
+    }
     std::fs::rename(&tmp, path).map_err(io)?;
     if let Some(dir) = path.parent() {
-        // Make the rename itself durable.
+        // Make the renames themselves durable.
         let _ = std::fs::File::open(dir).and_then(|d| d.sync_all());
     }
     Ok(())
@@ -197,10 +287,10 @@ pub fn write_diagnostic(
     meta: &StateMeta,
     failure: &str,
 ) -> Result<(), CheckpointError> {
-    let tmp = path.with_extension("h5.tmp");
+    let tmp = temporary(path);
     let _ = std::fs::remove_file(&tmp);
-    write_file(&tmp, world, meta, &[]).map_err(h5err(path))?;
     (|| -> hdf5::Result<()> {
+        write_file(&tmp, world, meta, &[])?;
         let f = hdf5::File::open_rw(&tmp)?;
         let text: hdf5::types::VarLenUnicode = failure
             .parse()
@@ -210,7 +300,10 @@ pub fn write_diagnostic(
             .write_scalar(&text)?;
         Ok(())
     })()
-    .map_err(h5err(path))?;
+    .map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        h5err(path)(e)
+    })?;
     std::fs::rename(&tmp, path).map_err(|source| CheckpointError::Io {
         path: path.display().to_string(),
         source,
@@ -218,7 +311,11 @@ pub fn write_diagnostic(
 }
 
 fn write_file(path: &Path, w: &World, meta: &StateMeta, series: &[Series]) -> hdf5::Result<()> {
-    let f = hdf5::File::create(path)?;
+    // The 1.10 object formats checksum the file's metadata (superblock, object headers), as the
+    // datasets' Fletcher-32 filters checksum the data: damage anywhere is refused on reading.
+    let f = hdf5::File::with_options()
+        .with_fapl(|p| p.libver_v110())
+        .create(path)?;
     attr_num(&f, "schema_version", SCHEMA_VERSION)?;
     attr_str(&f, "stage", &meta.stage)?;
     attr_num(&f, "theta_deg", meta.theta_deg)?;
@@ -386,4 +483,26 @@ fn write_file(path: &Path, w: &World, meta: &StateMeta, series: &[Series]) -> hd
     attr_num(&f, "complete", 1u8)?;
     f.flush()?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::tidy;
+
+    #[test]
+    fn a_failed_write_says_the_cause_and_not_the_buffer_address() {
+        let raw = "H5Fflush(): unable to flush file's cached information: file write failed: time = Fri Dec 18 11:43:35 2026\n, filename = '/x/a.h5.tmp', file descriptor = 3, errno = 28, error message = 'No space left on device', buf = 0x7f8f, total write size = 2656";
+        assert_eq!(
+            tidy(raw),
+            "H5Fflush(): unable to flush file's cached information: file write failed: No space left on device, errno 28 (the disk is full: free space, or choose another --out)"
+        );
+    }
+
+    #[test]
+    fn other_messages_keep_their_first_line() {
+        assert_eq!(
+            tidy("H5Fopen(): unable to open file\nmore"),
+            "H5Fopen(): unable to open file"
+        );
+    }
 }

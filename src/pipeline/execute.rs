@@ -2,11 +2,14 @@
 //! [`crate::stage::drive`], its states written where the job graph says, with the meta data and
 //! hash that make them count as done.
 
-use super::files::{FileStatus, probe};
+use super::files::{FileStatus, probe, read_checkpoint, remove_checkpoints, set_aside};
 use super::job::Chain;
 use super::progress::Progress;
 use super::spec::CheckpointPolicy;
-use crate::checkpoint::{CheckpointError, StateMeta, read_state, write_diagnostic, write_state};
+use crate::checkpoint::{
+    CheckpointError, StateFile, StateMeta, read_state, write_checkpoint, write_diagnostic,
+    write_state,
+};
 use crate::stage::{
     PluviationRecord, PullRecord, Record, Series, Stage, StageContext, StageError, drive,
 };
@@ -21,6 +24,9 @@ pub enum Stop {
     Failed(String),
     /// A stop was requested; what it had done is checkpointed.
     Interrupted,
+    /// The state it starts from is damaged and was set aside (the message says which and why):
+    /// the stage that produces it must run again first.
+    DamagedInput(String),
 }
 
 impl From<String> for Stop {
@@ -61,6 +67,12 @@ fn say(progress: &Progress, chain: &Chain, msg: &str) {
     progress.line(&format!("[{}] {msg}", chain.label()));
 }
 
+/// Reads the state a stage starts from; a damaged one is set aside.
+fn read_input(path: &std::path::Path) -> Result<StateFile, Stop> {
+    read_state(path)
+        .map_err(|e| Stop::DamagedInput(format!("damaged input: {e}; {}", set_aside(path))))
+}
+
 /// A stage error as the job's stop: an unstable run leaves a diagnosis named `stage`.
 fn stopped(chain: &Chain, stage: &str, world: &World, n: u64, e: StageError) -> Stop {
     match e {
@@ -81,9 +93,8 @@ pub fn pluviation(
     let t = Instant::now();
     let hash = chain.pluviation_hash();
     let ck = chain.pluviation_checkpoint();
-    let (mut world, resume) = match probe(&ck, &hash) {
-        FileStatus::Valid(_) => {
-            let file = read_state(&ck).map_err(ckerr)?;
+    let (mut world, resume) = match read_checkpoint(&ck, &hash, &mut |m| say(progress, chain, m)) {
+        Some(file) => {
             say(
                 progress,
                 chain,
@@ -98,7 +109,7 @@ pub fn pluviation(
                 .find(|s| s.group == chain.pluviation.name());
             (file.world, resume)
         }
-        _ => {
+        None => {
             let model =
                 Model::new(chain.model, chain.pluviation.staple).map_err(|e| e.to_string())?;
             let world = chain.pluviation.build(model).map_err(|e| e.to_string())?;
@@ -116,7 +127,7 @@ pub fn pluviation(
     };
     let save = |w: &World, series: &Series| {
         let m = meta(chain, "pluviation_checkpoint", 0, 0.0, hash.clone());
-        write_state(&ck, w, &m, std::slice::from_ref(series)).map_err(ckerr)
+        write_checkpoint(&ck, w, &m, std::slice::from_ref(series)).map_err(ckerr)
     };
     let mut ctx = StageContext::default()
         .resuming(resume)
@@ -145,7 +156,7 @@ pub fn pluviation(
     };
     let m = meta(chain, "pluviation", 0, 0.0, hash);
     write_state(&chain.pluviation_file(), &world, &m, &[series.clone()]).map_err(ckerr)?;
-    let _ = std::fs::remove_file(&ck);
+    remove_checkpoints(&ck);
     let rec = PluviationRecord::from_series(&series);
     say(
         progress,
@@ -170,32 +181,14 @@ pub fn vibration(
 ) -> Result<(), Stop> {
     let _saves_on_stop = crate::interrupt::Checkpointing::enter();
     let hash = chain.vibration_hash();
-    let todo: Vec<u64> = chain
-        .cycles
-        .iter()
-        .copied()
-        .filter(|&n| probe(&chain.vibration_file(n), &hash) == FileStatus::Missing)
-        .collect();
-    // Start from the most advanced valid state not past the first missing N: the checkpoint (if
-    // before it: it may lie mid-cycle), a kept N, or the pluviation (states are deterministic, so
-    // starting earlier reproduces the later ones bit for bit).
-    let first_missing = todo.first().copied().unwrap_or(u64::MAX);
-    let mut start: (u64, PathBuf) = (0, chain.pluviation_file());
-    for p in chain.cycles.iter().map(|&n| chain.vibration_file(n)) {
-        if let FileStatus::Valid(m) = probe(&p, &hash) {
-            if m.cycles >= start.0 && m.cycles <= first_missing {
-                start = (m.cycles, p);
-            }
-        }
-    }
-    if let FileStatus::Valid(m) = probe(&chain.vibration_checkpoint(), &hash) {
-        if m.cycles >= start.0 && m.cycles < first_missing {
-            start = (m.cycles, chain.vibration_checkpoint());
-        }
-    }
-    let file = read_state(&start.1).map_err(ckerr)?;
+    let VibrationStart { todo, start, file } = vibration_start(chain, &hash, progress)?;
     let mut world = file.world;
-    let max = chain.vibration.cycles;
+    // Only as far as the last kept N still missing (a state recomputed after damage, say).
+    let stage = crate::stage::Vibration {
+        cycles: todo.last().copied().unwrap_or(chain.vibration.cycles),
+        ..chain.vibration
+    };
+    let max = stage.cycles;
     say(
         progress,
         chain,
@@ -228,7 +221,7 @@ pub fn vibration(
                     || last_ck.elapsed().as_secs_f64() > policy.every_seconds);
             if due && k < max {
                 let m = meta(chain, "vibration_checkpoint", k, 0.0, hash.clone());
-                write_state(&chain.vibration_checkpoint(), w, &m, &series).map_err(ckerr)?;
+                write_checkpoint(&chain.vibration_checkpoint(), w, &m, &series).map_err(ckerr)?;
                 last_ck = Instant::now();
             }
             let eta = if k > start.0 {
@@ -242,13 +235,13 @@ pub fn vibration(
             );
             Ok(())
         });
-    match drive(&chain.vibration, &mut world, &mut ctx) {
+    match drive(&stage, &mut world, &mut ctx) {
         Ok(_) => {}
         Err(StageError::Interrupted(series)) => {
             drop(ctx);
-            let k = chain.vibration.cycles_done(&world);
+            let k = stage.cycles_done(&world);
             let m = meta(chain, "vibration_checkpoint", k, 0.0, hash);
-            write_state(&chain.vibration_checkpoint(), &world, &m, &[series.clone()])
+            write_checkpoint(&chain.vibration_checkpoint(), &world, &m, &[series.clone()])
                 .map_err(ckerr)?;
             let at = series
                 .column("cycle")
@@ -264,16 +257,94 @@ pub fn vibration(
             );
             return Err(Stop::Interrupted);
         }
+        Err(StageError::Failed(e)) => {
+            drop(ctx);
+            let k = stage.cycles_done(&world);
+            return Err(Stop::Failed(format!(
+                "{e} (vibration stopped there, at cycle {k} of {max})"
+            )));
+        }
         Err(e) => {
             drop(ctx);
-            let k = chain.vibration.cycles_done(&world);
+            let k = stage.cycles_done(&world);
             return Err(stopped(chain, "vibration", &world, k, e));
         }
     }
     drop(ctx);
     bar.into_inner().done();
-    let _ = std::fs::remove_file(chain.vibration_checkpoint());
+    remove_checkpoints(&chain.vibration_checkpoint());
     Ok(())
+}
+
+/// Where a vibration starts, and what it must write.
+struct VibrationStart {
+    /// The kept N still missing.
+    todo: Vec<u64>,
+    /// The cycles of the state it starts from, and its file.
+    start: (u64, PathBuf),
+    /// That file's contents.
+    file: StateFile,
+}
+
+/// Where a vibration starts: the most advanced state that reads back whole and is not past the
+/// first kept N still missing: a checkpoint (it may lie mid-cycle), a kept N, or the pluviation
+/// (states are deterministic, so starting earlier reproduces the later ones bit for bit). A
+/// damaged one is set aside and the choice made again without it.
+fn vibration_start(chain: &Chain, hash: &str, progress: &Progress) -> Result<VibrationStart, Stop> {
+    loop {
+        let todo: Vec<u64> = chain
+            .cycles
+            .iter()
+            .copied()
+            .filter(|&n| probe(&chain.vibration_file(n), hash) == FileStatus::Missing)
+            .collect();
+        let first_missing = todo.first().copied().unwrap_or(u64::MAX);
+        let ck = chain.vibration_checkpoint();
+        let mut candidates: Vec<(u64, PathBuf)> = Vec::new();
+        for p in chain.cycles.iter().map(|&n| chain.vibration_file(n)) {
+            if let FileStatus::Valid(m) = probe(&p, hash) {
+                if m.cycles <= first_missing {
+                    candidates.push((m.cycles, p));
+                }
+            }
+        }
+        for p in [crate::checkpoint::previous_checkpoint(&ck), ck] {
+            match probe(&p, hash) {
+                FileStatus::Valid(m) if m.cycles < first_missing => candidates.push((m.cycles, p)),
+                FileStatus::Corrupt(e) => say(
+                    progress,
+                    chain,
+                    &format!("damaged checkpoint: {e}; {}", set_aside(&p)),
+                ),
+                _ => {}
+            }
+        }
+        // Most cycles first; on a tie the later pushed (the newest checkpoint) first.
+        let best = candidates
+            .into_iter()
+            .enumerate()
+            .max_by_key(|(i, (n, _))| (*n, *i))
+            .map(|(_, c)| c);
+        let Some((n, path)) = best else {
+            let file = read_input(&chain.pluviation_file())?;
+            let start = (0, chain.pluviation_file());
+            return Ok(VibrationStart { todo, start, file });
+        };
+        match read_state(&path) {
+            Ok(file) => {
+                let start = (n, path);
+                return Ok(VibrationStart { todo, start, file });
+            }
+            Err(e) => say(
+                progress,
+                chain,
+                &format!(
+                    "damaged state: {e}; {}; starting from an earlier one",
+                    set_aside(&path)
+                ),
+            ),
+        }
+    }
 }
 
 /// Pulls the state after `n` cycles into `pull_N<n>.h5`, with its snapshots, continuing from
@@ -288,15 +359,12 @@ pub fn pull(
     let t = Instant::now();
     let hash = chain.pull_hash();
     let ck = chain.pull_checkpoint(n);
-    let (file, from) = match probe(&ck, &hash) {
-        FileStatus::Valid(m) => (
-            read_state(&ck).map_err(ckerr)?,
-            format!("checkpoint at u/L = {:.3}", m.extension_ratio),
-        ),
-        _ => (
-            read_state(&chain.vibration_file(n)).map_err(ckerr)?,
-            "the start".into(),
-        ),
+    let (file, from) = match read_checkpoint(&ck, &hash, &mut |m| say(progress, chain, m)) {
+        Some(file) => {
+            let from = format!("checkpoint at u/L = {:.3}", file.meta.extension_ratio);
+            (file, from)
+        }
+        None => (read_input(&chain.vibration_file(n))?, "the start".into()),
     };
     let mut world: World = file.world;
     let resume = file
@@ -308,7 +376,7 @@ pub fn pull(
     let mut bar = progress.job(chain.label(), "u/L x 1e-3", total);
     let save = |stage: &str, at: f64, w: &World, series: &Series| {
         let m = meta(chain, stage, n, at, hash.clone());
-        write_state(&ck, w, &m, std::slice::from_ref(series)).map_err(ckerr)
+        write_checkpoint(&ck, w, &m, std::slice::from_ref(series)).map_err(ckerr)
     };
     let mut ctx = StageContext::default()
         .resuming(resume)
@@ -355,7 +423,7 @@ pub fn pull(
     let ratio = rec.extension_ratio.last().copied().unwrap_or(0.0);
     let m = meta(chain, "pull", n, ratio, hash);
     write_state(&chain.pull_file(n), &world, &m, &[series]).map_err(ckerr)?;
-    let _ = std::fs::remove_file(&ck);
+    remove_checkpoints(&ck);
     let fmax = rec.force.iter().cloned().fold(0.0, f64::max);
     say(
         progress,

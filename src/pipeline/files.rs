@@ -1,8 +1,8 @@
 //! The files of a run folder as the runner sees them: valid for this configuration, stale,
-//! corrupt (set aside) or missing.
+//! damaged (set aside, to be recomputed) or missing.
 
 use super::job::Chain;
-use crate::checkpoint::{StateMeta, read_meta};
+use crate::checkpoint::{StateFile, StateMeta, previous_checkpoint, read_meta, read_state};
 use std::path::{Path, PathBuf};
 
 /// What a file on disk means for its stage.
@@ -32,40 +32,94 @@ pub fn probe(path: &Path, hash: &str) -> FileStatus {
 
 /// Every output of a chain with the hash it must carry.
 pub fn outputs(chain: &Chain) -> Vec<(PathBuf, String)> {
-    let mut v = vec![
-        (chain.pluviation_file(), chain.pluviation_hash()),
-        (chain.pluviation_checkpoint(), chain.pluviation_hash()),
-    ];
+    let checkpoint =
+        |path: PathBuf, hash: String| [(previous_checkpoint(&path), hash.clone()), (path, hash)];
+    let mut v = vec![(chain.pluviation_file(), chain.pluviation_hash())];
+    v.extend(checkpoint(
+        chain.pluviation_checkpoint(),
+        chain.pluviation_hash(),
+    ));
     for &n in &chain.cycles {
         v.push((chain.vibration_file(n), chain.vibration_hash()));
         v.push((chain.pull_file(n), chain.pull_hash()));
-        v.push((chain.pull_checkpoint(n), chain.pull_hash()));
+        v.extend(checkpoint(chain.pull_checkpoint(n), chain.pull_hash()));
     }
-    v.push((chain.vibration_checkpoint(), chain.vibration_hash()));
+    v.extend(checkpoint(
+        chain.vibration_checkpoint(),
+        chain.vibration_hash(),
+    ));
     v
 }
 
-/// Checks existing files; sets corrupt ones aside. Returns the problems found.
-pub fn preflight(chains: &[Chain]) -> Vec<String> {
-    let mut problems = Vec::new();
+/// What [`preflight`] found.
+#[derive(Debug, Default)]
+pub struct Preflight {
+    /// Files that stop the run: stale ones (another configuration), which only the user can
+    /// decide about.
+    pub problems: Vec<String>,
+    /// Damaged files set aside: the stages that produce them run again.
+    pub set_aside: Vec<String>,
+}
+
+/// Checks existing files: damaged ones (that do not open, are incomplete, fail their checksums
+/// or have another schema) are set aside to be recomputed, stale ones are problems.
+pub fn preflight(chains: &[Chain]) -> Preflight {
+    let mut found = Preflight::default();
     for c in chains {
         for (path, hash) in outputs(c) {
+            if path.exists() && !path.is_file() {
+                found.problems.push(format!(
+                    "{}: not a file (a folder or device where a state belongs); move it away",
+                    path.display()
+                ));
+                continue;
+            }
             match probe(&path, &hash) {
-                FileStatus::Stale => problems.push(format!(
+                FileStatus::Stale => found.problems.push(format!(
                     "{}: stale (made with another configuration); move it away or choose another --out",
                     path.display()
                 )),
-                FileStatus::Corrupt(why) => {
-                    let aside = path.with_extension("h5.corrupt");
-                    let moved = std::fs::rename(&path, &aside).is_ok();
-                    problems.push(format!(
-                        "{why}{}",
-                        if moved { format!(" — set aside as {}; rerun to recompute it", aside.display()) } else { String::new() }
-                    ));
-                }
+                FileStatus::Corrupt(why) => found
+                    .set_aside
+                    .push(format!("damaged: {why}; {}; its stage runs again", set_aside(&path))),
                 _ => {}
             }
         }
     }
-    problems
+    found
+}
+
+/// Renames a damaged file to `<file>.corrupt` (kept for inspection, out of a rerun's way) and
+/// says so in the returned text.
+pub fn set_aside(path: &Path) -> String {
+    let aside = path.with_extension("h5.corrupt");
+    match std::fs::rename(path, &aside) {
+        Ok(()) => format!("set aside as {}", aside.display()),
+        Err(e) => format!("could not be set aside ({e})"),
+    }
+}
+
+/// The newest checkpoint of a stage that reads back whole: `ck`, or the one before it
+/// ([`previous_checkpoint`]) if `ck` is missing, damaged or of another configuration. A damaged
+/// one is set aside, with a line to `say`.
+pub fn read_checkpoint(ck: &Path, hash: &str, say: &mut dyn FnMut(&str)) -> Option<StateFile> {
+    for path in [ck.to_path_buf(), previous_checkpoint(ck)] {
+        match probe(&path, hash) {
+            FileStatus::Valid(_) => match read_state(&path) {
+                Ok(file) => return Some(file),
+                Err(e) => say(&format!("damaged checkpoint: {e}; {}", set_aside(&path))),
+            },
+            FileStatus::Corrupt(e) => {
+                say(&format!("damaged checkpoint: {e}; {}", set_aside(&path)))
+            }
+            FileStatus::Missing | FileStatus::Stale => {}
+        }
+    }
+    None
+}
+
+/// Removes a finished stage's checkpoints (the newest and the one before).
+pub fn remove_checkpoints(ck: &Path) {
+    let _ = std::fs::remove_file(ck);
+    let _ = std::fs::remove_file(previous_checkpoint(ck));
 }

@@ -123,7 +123,7 @@ impl Lock {
             path: path.display().to_string(),
             message: e.to_string(),
         };
-        for _ in 0..3 {
+        for _ in 0..50 {
             match std::fs::OpenOptions::new()
                 .write(true)
                 .create_new(true)
@@ -142,9 +142,11 @@ impl Lock {
                     let Some(holder) = Self::holder(path) else {
                         // Being written this instant, or left empty by a crash mid-write.
                         std::thread::sleep(std::time::Duration::from_millis(200));
-                        if Self::holder(path).is_none() && path.exists() {
+                        if Self::holder(path).is_none()
+                            && path.exists()
+                            && Self::remove_if(path, None)
+                        {
                             say(&format!("{}: unreadable lock, taken over", path.display()));
-                            let _ = std::fs::remove_file(path);
                         }
                         continue;
                     };
@@ -154,11 +156,12 @@ impl Lock {
                             holder,
                         });
                     }
-                    say(&format!(
-                        "{}: stale lock of {holder} (that process is gone); taken over",
-                        path.display()
-                    ));
-                    let _ = std::fs::remove_file(path);
+                    if Self::remove_if(path, Some(&holder)) {
+                        say(&format!(
+                            "{}: stale lock of {holder} (that process is gone); taken over",
+                            path.display()
+                        ));
+                    }
                 }
                 Err(e) => return Err(io(e)),
             }
@@ -167,6 +170,33 @@ impl Lock {
             path: path.display().to_string(),
             message: "could not take the lock (it keeps changing hands)".into(),
         })
+    }
+
+    /// Removes the lock at `path` only if it still records `stale` (None: unreadable), and says
+    /// whether it did. Two runs taking over one stale lock at once must not remove each other's
+    /// fresh one, so a takeover holds `<lock>.takeover` (made exclusively) while it looks again
+    /// and removes: nobody else can remove the lock meanwhile, and nobody can replace it while
+    /// it exists. A takeover guard left by a run killed in those microseconds expires after 10 s.
+    fn remove_if(path: &Path, stale: Option<&Holder>) -> bool {
+        let guard = path.with_extension("lock.takeover");
+        let taken = std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&guard)
+            .is_ok();
+        if !taken {
+            let expired = std::fs::metadata(&guard)
+                .and_then(|m| m.modified())
+                .is_ok_and(|t| t.elapsed().is_ok_and(|a| a.as_secs() > 10));
+            if expired {
+                let _ = std::fs::remove_file(&guard);
+            }
+            std::thread::sleep(std::time::Duration::from_millis(20));
+            return false;
+        }
+        let removed = Self::holder(path).as_ref() == stale && std::fs::remove_file(path).is_ok();
+        let _ = std::fs::remove_file(&guard);
+        removed
     }
 
     /// The holder recorded in the lock file at `path`, if it reads.
@@ -224,6 +254,47 @@ mod tests {
         let lock = Lock::acquire(&path, &mut |m| said.push(m.to_string())).unwrap();
         assert!(said.iter().any(|m| m.contains("stale lock")), "{said:?}");
         drop(lock);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn runs_taking_over_one_stale_lock_at_once_leave_exactly_one_holder() {
+        let dir = std::env::temp_dir().join(format!("tangle-lock-race-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("tangle.lock");
+        let mut child = std::process::Command::new("true").spawn().unwrap();
+        let dead = child.id();
+        child.wait().unwrap();
+        let stale = serde_json::to_string(&Holder {
+            pid: dead,
+            ..Holder::me()
+        })
+        .unwrap();
+        for round in 0..20 {
+            std::fs::write(&path, &stale).unwrap();
+            let start = std::sync::Barrier::new(4);
+            let won: Vec<Option<Lock>> = std::thread::scope(|s| {
+                let hs: Vec<_> = (0..4)
+                    .map(|_| {
+                        s.spawn(|| {
+                            start.wait();
+                            Lock::acquire(&path, &mut |_| {}).ok()
+                        })
+                    })
+                    .collect();
+                hs.into_iter().map(|h| h.join().unwrap()).collect()
+            });
+            let holders = won.iter().filter(|l| l.is_some()).count();
+            assert_eq!(
+                holders, 1,
+                "round {round}: {holders} runs think they hold the lock"
+            );
+            assert!(
+                Lock::live_holder(&path).is_some(),
+                "round {round}: the lock is on disk"
+            );
+            drop(won);
+        }
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

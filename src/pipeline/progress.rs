@@ -85,6 +85,13 @@ impl Progress {
         }
     }
 
+    /// Counts one more stage to run (one that must run again).
+    pub fn add_stage(&self) {
+        if let Some(o) = &self.overall {
+            o.inc_length(1);
+        }
+    }
+
     /// Removes the bars.
     pub fn finish(&self) {
         if let Some(o) = &self.overall {

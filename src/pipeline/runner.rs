@@ -1,12 +1,14 @@
 //! Running and inspecting a pipeline: a small dependency scheduler over the chains' jobs.
 //!
-//! Before anything runs, every existing output is checked: a file that does not open or is
-//! incomplete is renamed `<file>.corrupt` (set aside, not deleted) and one made with another
-//! configuration is *stale*; either makes the run stop with a bad-input error, computing nothing.
-//! Jobs whose inputs exist run on `jobs` worker threads; a failed job only stops its dependants.
+//! Before anything runs, every existing output is checked: a damaged file (does not open, is
+//! incomplete, fails a checksum, has another schema) is renamed `<file>.corrupt` (set aside, not
+//! deleted) and its stage runs again; one made with another configuration is *stale* and stops
+//! the run with a bad-input error, computing nothing (only the user can say which is wanted).
+//! Jobs whose inputs exist run on `jobs` worker threads; a failed job only stops its dependants;
+//! a job that finds its input damaged sets it aside and waits for its producer to run again.
 
 use super::execute::{self, Stop};
-use super::files::{FileStatus, preflight, probe};
+use super::files::{FileStatus, Preflight, preflight, probe};
 use super::job::{Chain, JobGraph, StageKey};
 use super::lock::Lock;
 use super::progress::Progress;
@@ -117,10 +119,7 @@ pub fn run(spec: &PipelineSpec, out: &Path, jobs: usize) -> Result<usize, RunErr
             )));
         }
     }
-    let problems = preflight(&graph.chains);
-    if !problems.is_empty() {
-        return Err(RunError::BadInput(problems.join("\n")));
-    }
+    checked(preflight(&graph.chains))?;
     create_dirs(&graph.chains)?;
     let states = job_states(&graph);
     let pending = states.iter().filter(|s| **s == State::Pending).count();
@@ -141,9 +140,11 @@ pub fn run(spec: &PipelineSpec, out: &Path, jobs: usize) -> Result<usize, RunErr
     let progress = Progress::new(pending);
     let sched = Mutex::new(states);
     let cv = Condvar::new();
+    let redone = Mutex::new(Vec::new());
+    let completed = std::sync::atomic::AtomicUsize::new(0);
     std::thread::scope(|s| {
         for _ in 0..jobs.max(1) {
-            s.spawn(|| worker(&sched, &cv, &graph, spec, &progress));
+            s.spawn(|| worker(&sched, &redone, &completed, &cv, &graph, spec, &progress));
         }
     });
     progress.finish();
@@ -164,7 +165,19 @@ pub fn run(spec: &PipelineSpec, out: &Path, jobs: usize) -> Result<usize, RunErr
     } else if crate::interrupt::requested() {
         Err(RunError::Interrupted(interrupted_message(out)))
     } else {
-        Ok(pending)
+        Ok(completed.into_inner())
+    }
+}
+
+/// Says which damaged files were set aside; stale ones stop the run.
+fn checked(found: Preflight) -> Result<(), RunError> {
+    for line in &found.set_aside {
+        eprintln!("{line}");
+    }
+    if found.problems.is_empty() {
+        Ok(())
+    } else {
+        Err(RunError::BadInput(found.problems.join("\n")))
     }
 }
 
@@ -214,10 +227,7 @@ pub fn run_only(spec: &PipelineSpec, out: &Path, id: &str) -> Result<usize, RunE
             folder_lock(out).display()
         )));
     }
-    let problems = preflight(std::slice::from_ref(chain));
-    if !problems.is_empty() {
-        return Err(RunError::BadInput(problems.join("\n")));
-    }
+    checked(preflight(std::slice::from_ref(chain)))?;
     // Probe after the preflight: it may have set a corrupt file aside.
     if is_done(&graph, j) {
         println!("nothing to do: {id} is up to date in {}", out.display());
@@ -237,11 +247,20 @@ pub fn run_only(spec: &PipelineSpec, out: &Path, id: &str) -> Result<usize, RunE
         Ok(()) => Ok(1),
         Err(Stop::Failed(e)) => Err(RunError::Failed(format!("{id}: {e}"))),
         Err(Stop::Interrupted) => Err(RunError::Interrupted(interrupted_message(out))),
+        Err(Stop::DamagedInput(e)) => {
+            let producer = graph.jobs[j].deps.first().map(|&d| graph.id(d));
+            Err(RunError::Failed(format!(
+                "{id}: {e}; run {} again, then this job",
+                producer.unwrap_or_else(|| "its input's job".into())
+            )))
+        }
     }
 }
 
 fn worker(
     sched: &Mutex<Vec<State>>,
+    redone: &Mutex<Vec<usize>>,
+    completed: &std::sync::atomic::AtomicUsize,
     cv: &Condvar,
     graph: &JobGraph,
     spec: &PipelineSpec,
@@ -288,10 +307,29 @@ fn worker(
         progress.stage_done();
         let mut states = sched.lock().expect("lock");
         states[k] = match result {
-            Ok(()) => State::Done,
+            Ok(()) => {
+                completed.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                State::Done
+            }
             Err(Stop::Interrupted) => State::Interrupted,
             Err(Stop::Failed(e)) => {
                 eprintln!("[{}] failed: {e}", graph.id(k));
+                State::Failed(e)
+            }
+            // Once per job: a second damaged input means something keeps destroying files.
+            Err(Stop::DamagedInput(e)) if !redone.lock().expect("lock").contains(&k) => {
+                redone.lock().expect("lock").push(k);
+                eprintln!("[{}] {e}; its input's stage runs again", graph.id(k));
+                for d in deps(k) {
+                    if states[d] == State::Done {
+                        states[d] = State::Pending;
+                        progress.add_stage();
+                    }
+                }
+                State::Pending
+            }
+            Err(Stop::DamagedInput(e)) => {
+                eprintln!("[{}] failed: {e} (again)", graph.id(k));
                 State::Failed(e)
             }
         };

@@ -15,6 +15,7 @@
 use super::job::{JobGraph, StageKey};
 use super::spec::PipelineSpec;
 use crate::Model;
+use crate::scene::file::SceneFile;
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -98,42 +99,65 @@ pub fn slurm_time(seconds: f64) -> String {
     )
 }
 
-fn limit(sphere_steps: f64, model: crate::rigid::StapleModel) -> String {
+/// Seconds of `sphere_steps` at the assumed rate of `model`, with the safety factor and floor.
+fn seconds(sphere_steps: f64, model: crate::rigid::StapleModel) -> f64 {
     let rate = match model {
         crate::rigid::StapleModel::Rigid => ASSUMED_RIGID_SPHERE_STEPS_PER_SECOND,
         crate::rigid::StapleModel::Flexible => ASSUMED_SPHERE_STEPS_PER_SECOND,
     };
-    let s = TIME_SAFETY * sphere_steps / rate + TIME_FLOOR_S;
-    slurm_time(s.min(TIME_CAP_S))
+    TIME_SAFETY * sphere_steps / rate + TIME_FLOOR_S
 }
 
-/// Estimated (pluviation, vibration, pull) time limits and memory for `spec`'s chains.
-pub fn estimate(spec: &PipelineSpec) -> Result<(String, String, String, String), String> {
-    let staple = spec.pluviation.staple;
-    let model = Model::new(spec.model, staple).map_err(|e| e.to_string())?;
+/// Estimated seconds of (pluviation, vibration, pull) for one chain of `scene`, and its spheres.
+fn chain_seconds(scene: &SceneFile, cycles: u64) -> Result<([f64; 3], f64), String> {
+    let staple = scene.pluviation.staple;
+    let model = Model::new(scene.model, staple).map_err(|e| e.to_string())?;
     let shape = staple.build().map_err(|e| e.to_string())?;
     // Each stage at its staple model's step (rigid staples: the contact limit alone) and its
     // model's rate per sphere-step.
     let dt_for = |m: crate::rigid::StapleModel| {
         crate::timestep::dt_for(&model, std::slice::from_ref(&shape), m)
     };
-    let staples = spec.pluviation.staples.max(spec.pluviation.initial.len());
+    let staples = scene.pluviation.staples.max(scene.pluviation.initial.len());
     let spheres = (staples * shape.sphere_count()) as f64;
-    let pluviation = spec.pluviation.settling.max_time / dt_for(spec.pluviation.staple_model);
-    let vibration = (spec.vibration.cycles as f64 + 1.0)
-        / (spec.vibration.frequency * dt_for(spec.vibration.staple_model));
-    let p = &spec.pull;
-    let separation = spec.pluviation.container.length - 2.0 * p.inset;
-    let speed = p.speed_for(spec.model.gravity, staple.crown_length);
+    let pluviation = scene.pluviation.settling.max_time / dt_for(scene.pluviation.staple_model);
+    let vibration =
+        (cycles as f64 + 1.0) / (scene.vibration.frequency * dt_for(scene.vibration.staple_model));
+    let p = &scene.pull;
+    let separation = scene.pluviation.container.length - 2.0 * p.inset;
+    let speed = p.speed_for(scene.model.gravity, staple.crown_length);
     let pull = (2.0 * p.relax.max_time
         + p.insert_time
         + p.max_extension_ratio * separation / (2.0 * speed))
         / dt_for(p.staple_model);
-    let mem_mb = 512.0 + 8.0 * spheres / 1024.0;
     Ok((
-        limit(spheres * pluviation, spec.pluviation.staple_model),
-        limit(spheres * vibration, spec.vibration.staple_model),
-        limit(spheres * pull, p.staple_model),
+        [
+            seconds(spheres * pluviation, scene.pluviation.staple_model),
+            seconds(spheres * vibration, scene.vibration.staple_model),
+            seconds(spheres * pull, p.staple_model),
+        ],
+        spheres,
+    ))
+}
+
+/// Estimated (pluviation, vibration, pull) time limits and memory for `spec`'s chains: the
+/// largest over its grid points (an axis may change the staple count, a stage's model or the
+/// pull's length), capped.
+pub fn estimate(spec: &PipelineSpec) -> Result<(String, String, String, String), String> {
+    let mut worst = ([0.0f64; 3], 0.0f64);
+    for point in spec.grid_points() {
+        let (t, spheres) = chain_seconds(&spec.scene_at(&point)?, spec.vibration.cycles)?;
+        for (w, t) in worst.0.iter_mut().zip(t) {
+            *w = w.max(t);
+        }
+        worst.1 = worst.1.max(spheres);
+    }
+    let limit = |s: f64| slurm_time(s.min(TIME_CAP_S));
+    let mem_mb = 512.0 + 8.0 * worst.1 / 1024.0;
+    Ok((
+        limit(worst.0[0]),
+        limit(worst.0[1]),
+        limit(worst.0[2]),
         format!("{}M", mem_mb.ceil() as u64),
     ))
 }

@@ -162,9 +162,11 @@ impl Vibration {
 
     /// Vibrates `world` up to `self.cycles`, appending to `rec`, and calls
     /// `at_stop(k, world, rec)` on reaching each cycle count k in `stops` (to checkpoint, or to
-    /// branch into a pull). A world that is already vibrating resumes where it stands, mid-cycle
-    /// included. Returns false if it stopped early at a sample because a stop was requested
-    /// ([`crate::interrupt`]); `world` and `rec` are then consistent and resumable. Fails with
+    /// branch into a pull); `at_stop` returns false to end the run there (a write failed). A
+    /// world that is already vibrating resumes where it stands, mid-cycle included. Returns
+    /// false if it stopped early: at a sample because a stop was requested
+    /// ([`crate::interrupt`]), or where `at_stop` said so; `world` and `rec` are then
+    /// consistent and resumable. Fails with
     /// the engine watch's [`Failure`] if the run goes numerically wrong (`world` holds that
     /// state, for diagnosis).
     pub fn run(
@@ -172,7 +174,7 @@ impl Vibration {
         world: &mut World,
         rec: &mut VibrationRecord,
         stops: &[u64],
-        mut at_stop: impl FnMut(u64, &World, &VibrationRecord),
+        mut at_stop: impl FnMut(u64, &World, &VibrationRecord) -> bool,
     ) -> Result<bool, Failure> {
         world.set_staple_model(self.staple_model);
         let t0 = self.start(world);
@@ -189,8 +191,8 @@ impl Vibration {
         rec.entanglement
             .observe(world, (world.time - t0) * self.frequency, slack);
         let mid_cycle = world.time > t0 + k as f64 * period + 0.5 * world.dt;
-        if stops.contains(&k) && !mid_cycle {
-            at_stop(k, world, rec);
+        if stops.contains(&k) && !mid_cycle && !at_stop(k, world, rec) {
+            return Ok(false);
         }
         while k < self.cycles {
             for s in 1..=samples {
@@ -225,8 +227,8 @@ impl Vibration {
                     .observe(world, (world.time - t0) * self.frequency, slack);
             }
             k += 1;
-            if stops.contains(&k) {
-                at_stop(k, world, rec);
+            if stops.contains(&k) && !at_stop(k, world, rec) {
+                return Ok(false);
             }
         }
         Ok(true)
@@ -271,6 +273,7 @@ impl Stage for Vibration {
                 ctx.stop(k as f64, w, Some(&rec.series()));
             }
             ctx.progress(k as f64, total);
+            !ctx.failed()
         });
         match done {
             Ok(true) => Ok(rec.series()),

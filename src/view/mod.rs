@@ -25,7 +25,7 @@ pub fn state_files(chain: &Path) -> std::io::Result<Vec<PathBuf>> {
             let n = p
                 .file_name()
                 .map_or(String::new(), |n| n.to_string_lossy().into_owned());
-            crate::pipeline::job::is_state_file(&n)
+            p.is_file() && crate::pipeline::job::is_state_file(&n)
         })
         .collect();
     v.sort();

@@ -1,4 +1,5 @@
-//! Guarantee 4: bad input exits 2 with a clear message and leaves existing results untouched.
+//! Guarantee 4: bad input exits 2 with a clear message and leaves existing results untouched;
+//! a damaged state is set aside (never deleted) and recomputed.
 
 use crate::common::*;
 use std::collections::BTreeMap;
@@ -38,7 +39,7 @@ fn bad_pipeline_files_exit_2_naming_the_problem() {
         ("bad/does_not_exist.toml", "cannot read"),
     ] {
         let out = temp_dir("bad-out");
-        let o = run(&input(file), &out);
+        let o = run_states(&input(file), &out);
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{file}: {err}");
         assert!(
@@ -49,22 +50,25 @@ fn bad_pipeline_files_exit_2_naming_the_problem() {
 }
 
 #[test]
-fn truncated_or_foreign_state_files_exit_2_and_destroy_nothing() {
+fn truncated_or_foreign_state_files_are_set_aside_and_recomputed_bit_identical() {
     let pipeline = input("good/tiny.toml");
     let out = temp_dir("bad-state");
-    assert!(run(&pipeline, &out).status.success());
+    assert!(run_states(&pipeline, &out).status.success());
     let chain = out.join("theta090.0_seed1");
+    let reference = dump_dir(&out);
 
-    // Truncated file: set aside (renamed, bytes intact), exit 2, nothing else touched.
+    // Truncated file: set aside (renamed, bytes intact), recomputed, nothing else touched.
     let victim = chain.join("vibration_N000001.h5");
     let bytes = std::fs::read(&victim).unwrap();
     std::fs::write(&victim, &bytes[..bytes.len() / 2]).unwrap();
     let before = hashes(&out);
-    let o = run(&pipeline, &out);
+    let o = run_states(&pipeline, &out);
     let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(o.status.success(), "{err}");
     assert!(
-        err.contains("vibration_N000001.h5") && err.contains("set aside"),
+        err.contains("vibration_N000001.h5")
+            && err.contains("set aside")
+            && err.contains("runs again"),
         "{err}"
     );
     let after = hashes(&out);
@@ -74,26 +78,32 @@ fn truncated_or_foreign_state_files_exit_2_and_destroy_nothing() {
         before["theta090.0_seed1/vibration_N000001.h5"]
     );
     for (k, v) in &before {
-        if !k.ends_with("vibration_N000001.h5") {
+        if !k.ends_with("vibration_N000001.h5")
+            && !k.starts_with("analysis")
+            && !k.contains(".view.")
+            && !k.ends_with("xdmf")
+        {
             assert!(after.get(k) == Some(v), "{k} was changed");
         }
     }
-    // Rerunning recomputes exactly the missing state.
-    assert!(run(&pipeline, &out).status.success());
-    let redone = crate::common::dump(&victim);
-    assert_eq!(redone["@cycles"], vec![1f64.to_bits()], "N = 1 recomputed");
+    assert_eq!(dump_dir(&out), reference, "recomputed bit for bit");
 
-    // Wrong schema version.
+    // Wrong schema version: the same.
     let f = hdf5::File::open_rw(chain.join("pull_N000000.h5")).unwrap();
     f.attr("schema_version")
         .unwrap()
         .write_scalar(&99u32)
         .unwrap();
     drop(f);
-    let o = run(&pipeline, &out);
+    let o = run_states(&pipeline, &out);
     let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(err.contains("schema_version 99"), "{err}");
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("schema_version 99") && err.contains("set aside"),
+        "{err}"
+    );
+    assert!(chain.join("pull_N000000.h5.corrupt").exists());
+    assert_eq!(dump_dir(&out), reference, "recomputed bit for bit");
 }
 
 #[test]

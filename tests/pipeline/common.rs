@@ -61,6 +61,19 @@ pub fn run(pipeline: &Path, out: &Path) -> Output {
         .unwrap()
 }
 
+/// Runs `tangle run PIPELINE --out OUT` without rendering PNG snapshots (a Python without vtk
+/// makes the run skip them, ~10 s a run): for tests about the states alone.
+pub fn run_states(pipeline: &Path, out: &Path) -> Output {
+    tangle()
+        .args(["run"])
+        .arg(pipeline)
+        .arg("--out")
+        .arg(out)
+        .env("TANGLE_PYTHON", "/bin/false")
+        .output()
+        .unwrap()
+}
+
 /// Every `.h5` file under `dir`, relative path → content dump.
 pub fn dump_dir(dir: &Path) -> BTreeMap<String, BTreeMap<String, Vec<u64>>> {
     let mut out = BTreeMap::new();

@@ -3,6 +3,7 @@
 mod bad_input;
 mod branching;
 mod common;
+mod damaged;
 mod grid_axis;
 mod interrupt;
 mod lock;

@@ -5,10 +5,11 @@
 use crate::common::*;
 use std::path::Path;
 use std::time::{Duration, Instant, SystemTime};
+use tangle::checkpoint::previous_checkpoint;
 
-const CHAIN: &str = "theta090.0_seed1";
+pub const CHAIN: &str = "theta090.0_seed1";
 
-fn checkpoint(dir: &Path) -> std::path::PathBuf {
+pub fn checkpoint(dir: &Path) -> std::path::PathBuf {
     dir.join(CHAIN).join("pull_N000000_checkpoint.h5")
 }
 
@@ -16,7 +17,7 @@ fn pluviation_checkpoint(dir: &Path) -> std::path::PathBuf {
     dir.join(CHAIN).join("pluviation_checkpoint.h5")
 }
 
-fn modified(p: &Path) -> Option<SystemTime> {
+pub fn modified(p: &Path) -> Option<SystemTime> {
     std::fs::metadata(p).and_then(|m| m.modified()).ok()
 }
 
@@ -31,7 +32,7 @@ fn run_until_pull_checkpoint(
 }
 
 /// Starts `tangle run` and waits until `file` is written after `since`.
-fn run_until(
+pub fn run_until(
     pipeline: &Path,
     out: &Path,
     file: &Path,
@@ -42,6 +43,7 @@ fn run_until(
         .arg(pipeline)
         .arg("--out")
         .arg(out)
+        .env("TANGLE_PYTHON", "/bin/false")
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
         .spawn()
@@ -62,9 +64,9 @@ fn run_until(
     }
 }
 
-fn reference(name: &str) -> std::path::PathBuf {
+pub fn reference(name: &str) -> std::path::PathBuf {
     let a = temp_dir(name);
-    let out = run(&input("good/tiny_pull.toml"), &a);
+    let out = run_states(&input("good/tiny_pull.toml"), &a);
     assert!(
         out.status.success(),
         "{}",
@@ -96,11 +98,13 @@ fn a_pull_sigkilled_at_several_moments_resumes_bit_identical() {
         }
         child.wait().unwrap();
         since = modified(&checkpoint(&b));
-        let saved = tangle::checkpoint::read_meta(&checkpoint(&b)).unwrap();
+        let saved = tangle::checkpoint::read_meta(&checkpoint(&b))
+            .or_else(|_| tangle::checkpoint::read_meta(&previous_checkpoint(&checkpoint(&b))))
+            .unwrap();
         println!("killed; checkpoint at u/L = {:.3}", saved.extension_ratio);
     }
     assert!(kills >= 3, "the kills must land inside the pull ({kills})");
-    let out = run(&pipeline, &b);
+    let out = run_states(&pipeline, &b);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(
         out.status.success(),
@@ -160,7 +164,7 @@ fn sigterm_mid_pull_saves_a_checkpoint_exits_3_and_resumes_bit_identical() {
     let status = String::from_utf8_lossy(&status.stdout);
     assert!(status.contains("partial: checkpoint at u/L"), "{status}");
 
-    let again = run(&pipeline, &b);
+    let again = run_states(&pipeline, &b);
     assert!(
         again.status.success(),
         "{}",
@@ -192,7 +196,9 @@ fn a_pluviation_sigkilled_at_several_moments_resumes_bit_identical() {
         }
         child.wait().unwrap();
         since = modified(&ck);
-        let saved = tangle::checkpoint::read_state(&ck).unwrap();
+        let saved = tangle::checkpoint::read_state(&ck)
+            .or_else(|_| tangle::checkpoint::read_state(&previous_checkpoint(&ck)))
+            .unwrap();
         println!(
             "killed; pluviation checkpoint at t = {:.4} s",
             saved.world.time
@@ -202,7 +208,7 @@ fn a_pluviation_sigkilled_at_several_moments_resumes_bit_identical() {
         kills >= 2,
         "the kills must land inside the pluviation ({kills})"
     );
-    let out = run(&pipeline, &b);
+    let out = run_states(&pipeline, &b);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(
         out.status.success(),

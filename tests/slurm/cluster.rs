@@ -1,6 +1,7 @@
 //! The pipeline through a real SLURM (`tests/slurm/cluster.sh`, started by `make test`): results
 //! bit-identical to a local run; a failed task cancels only its own descendants; a SIGTERM'd
-//! vibration task checkpoints, requeues itself, resumes and still ends bit-identical.
+//! vibration or pull task checkpoints mid-way, requeues itself, resumes and still ends
+//! bit-identical.
 //!
 //! Runs when `SLURM_CONF` points at a live cluster; otherwise says it was skipped, unless
 //! `TANGLE_REQUIRE_SLURM=1` (set by `make test`), where a missing cluster is a failure.
@@ -48,11 +49,16 @@ fn local_reference() -> &'static PathBuf {
     })
 }
 
-/// `tangle slurm --submit` into `out`; returns (stage, job id) in submission order.
+/// `tangle slurm --submit` of `tiny_long` into `out`; returns (stage, job id) in submission order.
 fn submit(out: &Path, name: &str) -> Vec<(String, String)> {
+    submit_pipeline("good/tiny_long.toml", out, name)
+}
+
+/// `tangle slurm --submit` of the test input `pipeline` into `out`.
+fn submit_pipeline(pipeline: &str, out: &Path, name: &str) -> Vec<(String, String)> {
     let o = tangle()
         .arg("slurm")
-        .arg(input("good/tiny_long.toml"))
+        .arg(input(pipeline))
         .arg("--out")
         .arg(out)
         .args(["--cpus-per-task", "1", "--name", name, "--submit"])
@@ -175,6 +181,45 @@ fn a_failed_task_cancels_only_its_own_descendants() {
     assert!(job(&ids, "vibration").parse::<u64>().is_ok());
 }
 
+/// Once `file` exists (and `after` more), SIGTERMs task 0 of `stage`'s array (as SLURM's
+/// time-limit warning does), waits for every task to complete and returns that task's log,
+/// after checking that it saved a checkpoint, requeued and ran again.
+fn term_task_and_wait(
+    d: &Path,
+    ids: &[(String, String)],
+    stage: &str,
+    file: &Path,
+    after: Duration,
+) -> String {
+    let id = job(ids, stage);
+    let t = Instant::now();
+    while !file.exists() {
+        assert!(
+            t.elapsed() < Duration::from_secs(300),
+            "{} never appeared",
+            file.display()
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    std::thread::sleep(after);
+    let task = format!("{id}_0");
+    assert!(
+        Command::new("scancel")
+            .args(["-s", "TERM", "-b", &task])
+            .status()
+            .unwrap()
+            .success()
+    );
+    let s = wait_all(ids, Duration::from_secs(600));
+    assert!(s.values().all(|st| st == "COMPLETED"), "{s:?}");
+    let log_path = d.join(format!("slurm/logs/{stage}-{id}_0.out"));
+    let log = std::fs::read_to_string(&log_path).unwrap();
+    println!("{}:\n{log}", log_path.display());
+    assert!(log.contains("checkpoint saved; requeueing"), "{log}");
+    assert!(log.contains("restart 1"), "the task ran again: {log}");
+    log
+}
+
 #[test]
 fn sigtermed_vibration_task_requeues_resumes_and_stays_bit_identical() {
     let _one = CLUSTER.lock().unwrap_or_else(|e| e.into_inner());
@@ -184,34 +229,36 @@ fn sigtermed_vibration_task_requeues_resumes_and_stays_bit_identical() {
     let a = local_reference();
     let d = temp_dir("slurm-term");
     let ids = submit(&d, "tangle-test-term");
-    let vib = job(&ids, "vibration");
-    let t = Instant::now();
-    while !d.join("theta090.0_seed1/vibration_N000000.h5").exists() {
-        assert!(
-            t.elapsed() < Duration::from_secs(300),
-            "vibration never started"
-        );
-        std::thread::sleep(Duration::from_millis(100));
-    }
-    std::thread::sleep(Duration::from_millis(2000));
-    let task = format!("{vib}_0");
-    assert!(
-        Command::new("scancel")
-            .args(["-s", "TERM", "-b", &task])
-            .status()
-            .unwrap()
-            .success()
-    );
-    let s = wait_all(&ids, Duration::from_secs(600));
-    assert!(s.values().all(|st| st == "COMPLETED"), "{s:?}");
-    let log_path = d.join(format!("slurm/logs/vibration-{vib}_0.out"));
-    let log = std::fs::read_to_string(&log_path).unwrap();
-    println!("{}:\n{log}", log_path.display());
-    assert!(log.contains("checkpoint saved; requeueing"), "{log}");
-    assert!(log.contains("restart 1"), "the task ran again: {log}");
+    let started = d.join("theta090.0_seed1/vibration_N000000.h5");
+    let log = term_task_and_wait(&d, &ids, "vibration", &started, Duration::from_secs(2));
     assert!(
         log.contains("vibration_checkpoint.h5) to 6"),
         "the requeued task resumed from the checkpoint: {log}"
     );
     assert_same_files(a, &d, "");
+}
+
+#[test]
+fn sigtermed_pull_task_requeues_and_continues_the_pull_bit_identical() {
+    let _one = CLUSTER.lock().unwrap_or_else(|e| e.into_inner());
+    if !cluster_available("sigtermed_pull_task_requeues_and_continues_the_pull_bit_identical") {
+        return;
+    }
+    let a = temp_dir("slurm-pull-local");
+    let out = run(&input("good/tiny_pull.toml"), &a);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let d = temp_dir("slurm-pull-term");
+    let ids = submit_pipeline("good/tiny_pull.toml", &d, "tangle-test-pull");
+    let ck = d.join("theta090.0_seed1/pull_N000000_checkpoint.h5");
+    let log = term_task_and_wait(&d, &ids, "pull_N0", &ck, Duration::from_millis(300));
+    assert!(log.contains("stop requested; checkpoint at u/L"), "{log}");
+    assert!(
+        log.contains("pull from N = 0, from checkpoint at u/L"),
+        "the requeued task continued the pull: {log}"
+    );
+    assert_same_files(&a, &d, "");
 }

@@ -128,6 +128,26 @@ fn time_limits_grow_with_the_work_and_stop_at_the_cap() {
 }
 
 #[test]
+fn time_limits_follow_the_largest_grid_point() {
+    let text = std::fs::read_to_string(crate::common::input("good/tiny_long.toml")).unwrap();
+    let one = PipelineSpec::parse(&text.replace("staples = 3", "staples = 1000")).unwrap();
+    let axis = PipelineSpec::parse(&text.replace(
+        "seeds = [1, 2]",
+        "seeds = [1, 2]\n\"pluviation.staples\" = [3, 1000]",
+    ))
+    .unwrap();
+    assert_eq!(
+        tangle::pipeline::slurm::estimate(&axis).unwrap(),
+        tangle::pipeline::slurm::estimate(&one).unwrap(),
+        "a staple-count axis is estimated at its largest value"
+    );
+    assert_ne!(
+        tangle::pipeline::slurm::estimate(&axis).unwrap(),
+        tangle::pipeline::slurm::estimate(&spec()).unwrap()
+    );
+}
+
+#[test]
 fn rigid_stages_are_estimated_at_the_rigid_rate() {
     use tangle::pipeline::slurm::{
         ASSUMED_RIGID_SPHERE_STEPS_PER_SECOND, ASSUMED_SPHERE_STEPS_PER_SECOND, TIME_FLOOR_S,

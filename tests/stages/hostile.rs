@@ -108,7 +108,7 @@ fn violent_shaking_and_fast_rods_run_or_stop_cleanly() {
         ..Default::default()
     };
     let mut rec = tangle::stage::VibrationRecord::default();
-    match vib.run(&mut w, &mut rec, &[], |_, _, _| {}) {
+    match vib.run(&mut w, &mut rec, &[], |_, _, _| true) {
         Ok(done) => {
             assert!(done);
             assert!(finite(&w));

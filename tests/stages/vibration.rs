@@ -16,7 +16,10 @@ fn container_moves_with_prescribed_amplitude_and_frequency_and_keeps_the_staples
     let mut stops = Vec::new();
     let mut rec = tangle::stage::VibrationRecord::default();
     let done = vib
-        .run(&mut w, &mut rec, &[1, 3], |k, w, _| stops.push((k, w.time)))
+        .run(&mut w, &mut rec, &[1, 3], |k, w, _| {
+            stops.push((k, w.time));
+            true
+        })
         .unwrap();
     assert!(done, "not interrupted");
     println!(
