@@ -67,6 +67,8 @@ pub struct SpeedResult {
     pub seconds: f64,
     /// Neighbour rebuilds during the timed steps.
     pub rebuilds: u64,
+    /// Wall time per phase of the timed steps, if asked for.
+    pub phases: Option<crate::step::PhaseClock>,
 }
 
 impl SpeedResult {
@@ -77,10 +79,13 @@ impl SpeedResult {
 }
 
 /// Times `steps` steps of `world` after `warmup` untimed steps.
-pub fn time_steps(world: &mut World, warmup: u64, steps: u64) -> SpeedResult {
+pub fn time_steps(world: &mut World, warmup: u64, steps: u64, phases: bool) -> SpeedResult {
     let mut stepper = Stepper::new(world);
     stepper.run(world, warmup);
     let rebuilds0 = stepper.neighbors.rebuilds;
+    if phases {
+        stepper.clock = Some(crate::step::PhaseClock::default());
+    }
     let t0 = std::time::Instant::now();
     stepper.run(world, steps);
     let seconds = t0.elapsed().as_secs_f64();
@@ -89,6 +94,7 @@ pub fn time_steps(world: &mut World, warmup: u64, steps: u64) -> SpeedResult {
         steps,
         seconds,
         rebuilds: stepper.neighbors.rebuilds - rebuilds0,
+        phases: stepper.clock.take(),
     }
 }
 

@@ -35,6 +35,11 @@ pub struct ModelParams {
     /// out of the stored configuration at its default so older runs keep their identity.
     #[serde(skip_serializing_if = "is_default_time_step_fraction")]
     pub time_step_fraction: f64,
+    /// Time step of rigid staples as a fraction of their own (contact-only) critical step;
+    /// unset: `time_step_fraction`. Rigid staples have no bond modes to resolve, so they may
+    /// afford a larger fraction (measured in `docs/accuracy/`). Left out when unset.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rigid_time_step_fraction: Option<f64>,
 }
 
 fn is_default_time_step_fraction(f: &f64) -> bool {
@@ -53,6 +58,7 @@ impl Default for ModelParams {
             tangential_damping_ratio: 1.0,
             bond_damping_ratio: 0.1,
             time_step_fraction: DEFAULT_SAFETY,
+            rigid_time_step_fraction: None,
         }
     }
 }
@@ -70,9 +76,28 @@ pub struct ModelError {
 }
 
 impl ModelParams {
+    /// The fraction of the critical step that staples on `staple_model` step at.
+    pub fn time_step_fraction_for(&self, staple_model: crate::rigid::StapleModel) -> f64 {
+        match staple_model {
+            crate::rigid::StapleModel::Rigid => self
+                .rigid_time_step_fraction
+                .unwrap_or(self.time_step_fraction),
+            crate::rigid::StapleModel::Flexible => self.time_step_fraction,
+        }
+    }
+
     /// Checks every field's range.
     pub fn validate(&self) -> Result<(), ModelError> {
-        let checks: [(&'static str, f64, bool, &'static str); 9] = [
+        let rigid = self
+            .rigid_time_step_fraction
+            .unwrap_or(self.time_step_fraction);
+        let checks: [(&'static str, f64, bool, &'static str); 10] = [
+            (
+                "rigid_time_step_fraction",
+                rigid,
+                rigid > 0.0 && rigid <= 4.0,
+                "(0, 4] (rigid staples are unstable above about 1.5)",
+            ),
             (
                 "time_step_fraction",
                 self.time_step_fraction,

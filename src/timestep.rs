@@ -29,11 +29,11 @@ pub fn critical_dt(model: &Model, shapes: &[StapleShape], staple_model: StapleMo
     }
 }
 
-/// The time step of staples of `shapes` on `staple_model`: the model's `time_step_fraction`
+/// The time step of staples of `shapes` on `staple_model`: the model's fraction for it
 /// (default [`DEFAULT_SAFETY`]) × [`critical_dt`], s. Every stage, the staple-model switch and
 /// the SLURM estimate take their step from here.
 pub fn dt_for(model: &Model, shapes: &[StapleShape], staple_model: StapleModel) -> f64 {
-    model.params.time_step_fraction * critical_dt(model, shapes, staple_model)
+    model.params.time_step_fraction_for(staple_model) * critical_dt(model, shapes, staple_model)
 }
 
 /// The time-step limits of a model, s.
@@ -167,6 +167,35 @@ pub fn limits(model: &Model, shapes: &[StapleShape], reference_speed: f64) -> Ti
 mod tests {
     use super::*;
     use crate::geometry::StapleGeometry;
+
+    #[test]
+    fn the_rigid_fraction_moves_the_rigid_step_alone_and_unset_changes_no_stored_configuration() {
+        let shape = StapleGeometry::default().build().unwrap();
+        let shapes = std::slice::from_ref(&shape);
+        let base = Model::paper();
+        let mut params = base.params;
+        params.rigid_time_step_fraction = Some(1.0);
+        let fast = Model::new(params, StapleGeometry::default()).unwrap();
+        let (r0, r1) = (
+            dt_for(&base, shapes, StapleModel::Rigid),
+            dt_for(&fast, shapes, StapleModel::Rigid),
+        );
+        assert!(
+            (r1 / r0 - 4.0).abs() < 1e-12,
+            "1.0 against the default 0.25: {r1} / {r0}"
+        );
+        assert_eq!(
+            dt_for(&base, shapes, StapleModel::Flexible),
+            dt_for(&fast, shapes, StapleModel::Flexible)
+        );
+        let json = serde_json::to_string(&base.params).unwrap();
+        assert!(!json.contains("rigid_time_step_fraction"), "{json}");
+        params.rigid_time_step_fraction = Some(9.0);
+        assert_eq!(
+            params.validate().unwrap_err().field,
+            "rigid_time_step_fraction"
+        );
+    }
 
     #[test]
     fn straight_chain_axial_limit_matches_closed_form() {

@@ -427,8 +427,7 @@ fn write_file(path: &Path, w: &World, meta: &StateMeta, series: &[Series]) -> hd
         .flat_map(|s| s.iter().map(|x| x.boundary))
         .collect();
     let arr = Array2::from_shape_vec((n, WALL_SLOTS), slots).expect("shape");
-    let ds = g
-        .new_dataset_builder()
+    let ds = checked(&g, &[n, WALL_SLOTS])
         .with_data(&arr)
         .create("slot_boundary")?;
     attr_str(&ds, "units", "1")?;
@@ -449,6 +448,7 @@ fn write_file(path: &Path, w: &World, meta: &StateMeta, series: &[Series]) -> hd
     attr_num(&g, "roles", 1u8)?;
     vec3s(&g, "force", &w.boundary_force, "N")?;
     let names: Vec<VarLenUnicode> = w.boundaries.iter().map(|b| vls(&b.name)).collect();
+    // Variable-length strings take no filter, so no checksum.
     g.new_dataset_builder()
         .with_data(&Array1::from(names))
         .create("name")?;

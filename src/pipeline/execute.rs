@@ -2,7 +2,9 @@
 //! [`crate::stage::drive`], its states written where the job graph says, with the meta data and
 //! hash that make them count as done.
 
-use super::files::{FileStatus, probe, read_checkpoint, remove_checkpoints, set_aside};
+use super::files::{
+    FileStatus, probe, read_checkpoint, remove_checkpoints, set_aside, set_aside_text,
+};
 use super::job::Chain;
 use super::progress::Progress;
 use super::spec::CheckpointPolicy;
@@ -69,8 +71,15 @@ fn say(progress: &Progress, chain: &Chain, msg: &str) {
 
 /// Reads the state a stage starts from; a damaged one is set aside.
 fn read_input(path: &std::path::Path) -> Result<StateFile, Stop> {
-    read_state(path)
-        .map_err(|e| Stop::DamagedInput(format!("damaged input: {e}; {}", set_aside(path))))
+    read_state(path).map_err(|e| {
+        if !path.is_file() {
+            return Stop::Failed(format!("{}: the input state is missing", path.display()));
+        }
+        match set_aside(path) {
+            Ok(moved) => Stop::DamagedInput(format!("damaged input: {e}; {moved}")),
+            Err(stuck) => Stop::Failed(format!("damaged input: {e}; {stuck}")),
+        }
+    })
 }
 
 /// A stage error as the job's stop: an unstable run leaves a diagnosis named `stage`.
@@ -296,7 +305,7 @@ fn vibration_start(chain: &Chain, hash: &str, progress: &Progress) -> Result<Vib
             .cycles
             .iter()
             .copied()
-            .filter(|&n| probe(&chain.vibration_file(n), hash) == FileStatus::Missing)
+            .filter(|&n| !matches!(probe(&chain.vibration_file(n), hash), FileStatus::Valid(_)))
             .collect();
         let first_missing = todo.first().copied().unwrap_or(u64::MAX);
         let ck = chain.vibration_checkpoint();
@@ -314,7 +323,7 @@ fn vibration_start(chain: &Chain, hash: &str, progress: &Progress) -> Result<Vib
                 FileStatus::Corrupt(e) => say(
                     progress,
                     chain,
-                    &format!("damaged checkpoint: {e}; {}", set_aside(&p)),
+                    &format!("damaged checkpoint: {e}; {}", set_aside_text(&p)),
                 ),
                 _ => {}
             }
@@ -335,14 +344,15 @@ fn vibration_start(chain: &Chain, hash: &str, progress: &Progress) -> Result<Vib
                 let start = (n, path);
                 return Ok(VibrationStart { todo, start, file });
             }
-            Err(e) => say(
-                progress,
-                chain,
-                &format!(
-                    "damaged state: {e}; {}; starting from an earlier one",
-                    set_aside(&path)
+            // Chosen again next time round unless it is out of the way.
+            Err(e) => match set_aside(&path) {
+                Ok(moved) => say(
+                    progress,
+                    chain,
+                    &format!("damaged state: {e}; {moved}; starting from an earlier one"),
                 ),
-            ),
+                Err(stuck) => return Err(Stop::Failed(format!("damaged state: {e}; {stuck}"))),
+            },
         }
     }
 }

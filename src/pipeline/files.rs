@@ -79,9 +79,12 @@ pub fn preflight(chains: &[Chain]) -> Preflight {
                     "{}: stale (made with another configuration); move it away or choose another --out",
                     path.display()
                 )),
-                FileStatus::Corrupt(why) => found
-                    .set_aside
-                    .push(format!("damaged: {why}; {}; its stage runs again", set_aside(&path))),
+                FileStatus::Corrupt(why) => match set_aside(&path) {
+                    Ok(moved) => found
+                        .set_aside
+                        .push(format!("damaged: {why}; {moved}; its stage runs again")),
+                    Err(e) => found.problems.push(format!("damaged: {why}; {e}")),
+                },
                 _ => {}
             }
         }
@@ -89,14 +92,22 @@ pub fn preflight(chains: &[Chain]) -> Preflight {
     found
 }
 
-/// Renames a damaged file to `<file>.corrupt` (kept for inspection, out of a rerun's way) and
-/// says so in the returned text.
-pub fn set_aside(path: &Path) -> String {
+/// Renames a damaged file to `<file>.corrupt` (kept for inspection, out of a rerun's way);
+/// returns the text that says so, or why it could not be moved.
+pub fn set_aside(path: &Path) -> Result<String, String> {
     let aside = path.with_extension("h5.corrupt");
     match std::fs::rename(path, &aside) {
-        Ok(()) => format!("set aside as {}", aside.display()),
-        Err(e) => format!("could not be set aside ({e})"),
+        Ok(()) => Ok(format!("set aside as {}", aside.display())),
+        Err(e) => Err(format!(
+            "could not be set aside as {} ({e}); move it away by hand",
+            aside.display()
+        )),
     }
+}
+
+/// [`set_aside`]'s text either way.
+pub fn set_aside_text(path: &Path) -> String {
+    set_aside(path).unwrap_or_else(|e| e)
 }
 
 /// The newest checkpoint of a stage that reads back whole: `ck`, or the one before it
@@ -107,11 +118,15 @@ pub fn read_checkpoint(ck: &Path, hash: &str, say: &mut dyn FnMut(&str)) -> Opti
         match probe(&path, hash) {
             FileStatus::Valid(_) => match read_state(&path) {
                 Ok(file) => return Some(file),
-                Err(e) => say(&format!("damaged checkpoint: {e}; {}", set_aside(&path))),
+                Err(e) => say(&format!(
+                    "damaged checkpoint: {e}; {}",
+                    set_aside_text(&path)
+                )),
             },
-            FileStatus::Corrupt(e) => {
-                say(&format!("damaged checkpoint: {e}; {}", set_aside(&path)))
-            }
+            FileStatus::Corrupt(e) => say(&format!(
+                "damaged checkpoint: {e}; {}",
+                set_aside_text(&path)
+            )),
             FileStatus::Missing | FileStatus::Stale => {}
         }
     }

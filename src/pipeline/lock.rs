@@ -43,7 +43,9 @@ pub fn release_all() {
         .map(|mut h| std::mem::take(&mut *h))
         .unwrap_or_default()
     {
-        let _ = std::fs::remove_file(p);
+        if Lock::holder(&p).is_some_and(|h| h.pid == std::process::id() && h.host == host_name()) {
+            let _ = std::fs::remove_file(p);
+        }
     }
 }
 
@@ -123,24 +125,42 @@ impl Lock {
             path: path.display().to_string(),
             message: e.to_string(),
         };
+        // The holder is written to a file of this thread's own and published by a hard link,
+        // which fails if the lock exists: a lock is never seen empty or half-written.
+        let mine = path.with_extension(format!(
+            "lock.{}-{:?}",
+            std::process::id(),
+            std::thread::current().id()
+        ));
+        let text = serde_json::to_string(&Holder::me()).expect("holder serialises");
+        std::fs::File::create(&mine)
+            .and_then(|mut f| f.write_all(text.as_bytes()).and_then(|_| f.sync_all()))
+            .map_err(|e| {
+                let _ = std::fs::remove_file(&mine);
+                io(e)
+            })?;
+        let result = Self::take(path, &mine, say);
+        let _ = std::fs::remove_file(&mine);
+        result
+    }
+
+    /// [`Lock::acquire`]'s attempts to publish `mine` as the lock at `path`.
+    fn take(path: &Path, mine: &Path, say: &mut dyn FnMut(&str)) -> Result<Lock, LockError> {
+        let io = |e: std::io::Error| LockError::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        };
         for _ in 0..50 {
-            match std::fs::OpenOptions::new()
-                .write(true)
-                .create_new(true)
-                .open(path)
-            {
-                Ok(mut f) => {
-                    let text = serde_json::to_string(&Holder::me()).expect("holder serialises");
-                    f.write_all(text.as_bytes())
-                        .and_then(|_| f.sync_all())
-                        .map_err(io)?;
+            match std::fs::hard_link(mine, path) {
+                Ok(()) => {
+                    HELD.lock().map(|mut h| h.push(path.to_path_buf())).ok();
                     return Ok(Lock {
                         path: path.to_path_buf(),
                     });
                 }
                 Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
                     let Some(holder) = Self::holder(path) else {
-                        // Being written this instant, or left empty by a crash mid-write.
+                        // Not written by this version (a lock is published whole), or damaged.
                         std::thread::sleep(std::time::Duration::from_millis(200));
                         if Self::holder(path).is_none()
                             && path.exists()

@@ -138,17 +138,15 @@ pub fn run(spec: &PipelineSpec, out: &Path, jobs: usize) -> Result<usize, RunErr
         jobs.max(1)
     );
     let progress = Progress::new(pending);
-    let sched = Mutex::new(states);
+    let sched = Mutex::new((states, Rerun::default()));
     let cv = Condvar::new();
-    let redone = Mutex::new(Vec::new());
-    let completed = std::sync::atomic::AtomicUsize::new(0);
     std::thread::scope(|s| {
         for _ in 0..jobs.max(1) {
-            s.spawn(|| worker(&sched, &redone, &completed, &cv, &graph, spec, &progress));
+            s.spawn(|| worker(&sched, &cv, &graph, spec, &progress));
         }
     });
     progress.finish();
-    let states = sched
+    let (states, rerun) = sched
         .into_inner()
         .expect("no worker panicked holding the lock");
     let failed: Vec<String> = states
@@ -165,7 +163,7 @@ pub fn run(spec: &PipelineSpec, out: &Path, jobs: usize) -> Result<usize, RunErr
     } else if crate::interrupt::requested() {
         Err(RunError::Interrupted(interrupted_message(out)))
     } else {
-        Ok(completed.into_inner())
+        Ok(rerun.completed)
     }
 }
 
@@ -257,10 +255,21 @@ pub fn run_only(spec: &PipelineSpec, out: &Path, id: &str) -> Result<usize, RunE
     }
 }
 
+/// Jobs run again because an input was damaged.
+#[derive(Debug, Default)]
+struct Rerun {
+    /// Jobs that found a damaged input (once each: a second time fails them, since something
+    /// keeps destroying files).
+    found_damage: Vec<usize>,
+    /// Producers that were running when a dependant found their output damaged: they run once
+    /// more after they finish (the run in progress may have chosen its work before the damage).
+    after_finish: Vec<usize>,
+    /// Jobs that completed.
+    completed: usize,
+}
+
 fn worker(
-    sched: &Mutex<Vec<State>>,
-    redone: &Mutex<Vec<usize>>,
-    completed: &std::sync::atomic::AtomicUsize,
+    sched: &Mutex<(Vec<State>, Rerun)>,
     cv: &Condvar,
     graph: &JobGraph,
     spec: &PipelineSpec,
@@ -269,8 +278,9 @@ fn worker(
     let deps = |k: usize| graph.jobs[k].deps.iter().copied();
     loop {
         let k = {
-            let mut states = sched.lock().expect("lock");
+            let mut guard = sched.lock().expect("lock");
             loop {
+                let states = &mut guard.0;
                 let mut changed = true;
                 while changed {
                     changed = false;
@@ -299,16 +309,23 @@ fn worker(
                     cv.notify_all();
                     return;
                 }
-                states = cv.wait(states).expect("lock");
+                guard = cv.wait(guard).expect("lock");
             }
         };
         let c = &graph.chains[graph.jobs[k].chain];
         let result = run_stage(c, graph.jobs[k].stage, spec, progress);
         progress.stage_done();
-        let mut states = sched.lock().expect("lock");
+        let mut guard = sched.lock().expect("lock");
+        let (states, rerun) = &mut *guard;
         states[k] = match result {
+            Ok(()) if rerun.after_finish.contains(&k) => {
+                rerun.completed += 1;
+                rerun.after_finish.retain(|&j| j != k);
+                progress.add_stage();
+                State::Pending
+            }
             Ok(()) => {
-                completed.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                rerun.completed += 1;
                 State::Done
             }
             Err(Stop::Interrupted) => State::Interrupted,
@@ -316,14 +333,20 @@ fn worker(
                 eprintln!("[{}] failed: {e}", graph.id(k));
                 State::Failed(e)
             }
-            // Once per job: a second damaged input means something keeps destroying files.
-            Err(Stop::DamagedInput(e)) if !redone.lock().expect("lock").contains(&k) => {
-                redone.lock().expect("lock").push(k);
+            Err(Stop::DamagedInput(e)) if !rerun.found_damage.contains(&k) => {
+                rerun.found_damage.push(k);
                 eprintln!("[{}] {e}; its input's stage runs again", graph.id(k));
+                progress.add_stage();
                 for d in deps(k) {
-                    if states[d] == State::Done {
-                        states[d] = State::Pending;
-                        progress.add_stage();
+                    match states[d] {
+                        State::Done => {
+                            states[d] = State::Pending;
+                            progress.add_stage();
+                        }
+                        State::Running if !rerun.after_finish.contains(&d) => {
+                            rerun.after_finish.push(d)
+                        }
+                        _ => {}
                     }
                 }
                 State::Pending

@@ -17,9 +17,11 @@ use crate::rigid::SphereUpdate;
 use crate::watch::{Failure, Watch};
 use crate::world::{WALL_SLOTS, WallSlot, World};
 
+mod phases;
 mod verlet;
 mod walls;
 use nalgebra::Vector3;
+pub use phases::{Phase, PhaseClock};
 use rayon::prelude::*;
 use verlet::{drift, half_kick};
 use walls::{WallOut, boundary_forces, bounding_sphere, reachable_boundaries};
@@ -30,8 +32,6 @@ struct PairOut {
     torque_i: Vector3<f64>,
     torque_j: Vector3<f64>,
 }
-
-/// Per-sphere boundary forces of one evaluation, for the reaction totals.
 
 /// Working memory for stepping a world; rebuildable from the world at any time.
 #[derive(Debug, Default)]
@@ -78,6 +78,8 @@ pub struct Stepper {
     pub watch: Watch,
     failure: Option<Failure>,
     since_check: u64,
+    /// Wall time per phase, when set (`tangle bench speed --phases`).
+    pub clock: Option<PhaseClock>,
 }
 
 impl Stepper {
@@ -105,6 +107,14 @@ impl Stepper {
         self.since_check = 0;
         let strains = self.bond_out.iter().map(|b| b.strain);
         self.failure = self.watch.check(world, strains);
+        self.lap(Phase::Watch);
+    }
+
+    /// Books the time since the last phase to `phase` when the clock runs.
+    fn lap(&mut self, phase: Phase) {
+        if let Some(c) = &mut self.clock {
+            c.lap(phase);
+        }
     }
 
     fn index_bonds(&mut self, world: &World) {
@@ -143,6 +153,9 @@ impl Stepper {
     pub fn run(&mut self, world: &mut World, steps: u64) {
         if self.failure.is_some() {
             return;
+        }
+        if let Some(c) = &mut self.clock {
+            c.mark();
         }
         rayon::join(
             || {
@@ -190,10 +203,13 @@ impl Stepper {
             drift(world, dt);
             world.time += dt;
             world.step += 1;
+            self.lap(Phase::Motion);
             self.compute_forces(world);
             half_kick(world, 0.5 * dt);
+            self.lap(Phase::Motion);
         }
         self.add_boundary_impulse(world);
+        self.lap(Phase::Reactions);
     }
 
     /// Adds this step's boundary reactions × dt to the running impulse (the force at the end
@@ -251,11 +267,13 @@ impl Stepper {
         );
         world.time += dt;
         world.step += 1;
+        self.lap(Phase::Motion);
         self.compute_forces(world);
         self.sum_body_loads(world);
         let bodies = world.rigid.as_mut().expect("rigid world");
         bodies.kick(&self.body_loads, 0.5 * dt);
         self.spheres_behind = true;
+        self.lap(Phase::Motion);
     }
 
     /// Places rigid staples' spheres fully from their bodies if a step left them behind.
@@ -266,6 +284,7 @@ impl Stepper {
                 SphereUpdate::Full,
                 &mut self.body_frames,
             );
+            self.lap(Phase::Motion);
         }
         self.spheres_behind = false;
     }
@@ -281,6 +300,7 @@ impl Stepper {
             &mut self.body_loads,
         );
         self.body_loads_step = Some(world.step);
+        self.lap(Phase::BodyLoads);
     }
 
     /// Evaluates forces and torques at the world's current state into `world.force/torque`.
@@ -303,6 +323,7 @@ impl Stepper {
             self.neighbors
                 .rebuild(&world.particles, world.skin, &mut world.contacts, bodies);
         }
+        self.lap(Phase::Neighbors);
         let World {
             model,
             particles: p,
@@ -342,6 +363,9 @@ impl Stepper {
         if bonded && !self.bond_out.is_empty() {
             let worst = par_max(&self.bond_out, |o| o.strain.abs());
             *max_bond_strain = max_bond_strain.max(worst);
+        }
+        if let Some(c) = &mut self.clock {
+            c.lap(Phase::Bonds);
         }
 
         // Pass 2: sphere pairs.
@@ -395,6 +419,10 @@ impl Stepper {
                 };
                 *touching = true;
             });
+
+        if let Some(c) = &mut self.clock {
+            c.lap(Phase::Pairs);
+        }
 
         // Pass 3: gather per sphere, boundaries included.
         let gravity = model.gravity;
@@ -512,6 +540,10 @@ impl Stepper {
                 *t_out = tq + tw;
             });
 
+        if let Some(c) = &mut self.clock {
+            c.lap(Phase::Gather);
+        }
+
         // Boundary reactions: fixed chunks, then a sequential sum over chunks.
         let nb = boundaries.len();
         boundary_force
@@ -539,5 +571,6 @@ impl Stepper {
             }
         }
         world.forces_current = true;
+        self.lap(Phase::Reactions);
     }
 }

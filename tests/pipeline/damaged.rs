@@ -122,52 +122,63 @@ fn a_damaged_newest_checkpoint_falls_back_to_the_one_before() {
     let b = temp_dir("fallback-b");
     let ck = checkpoint(&b);
     let prev = previous_checkpoint(&ck);
-    // Wait for a second checkpoint of the pull, so that a previous one exists.
-    let mut child = run_until(&pipeline, &b, &ck, None).expect("the pull started");
-    let t = Instant::now();
-    while !(prev.exists() && ck.exists()) {
-        assert!(
-            t.elapsed() < Duration::from_secs(60),
-            "no second checkpoint"
-        );
-        std::thread::sleep(Duration::from_millis(5));
+    // Kill the pull once it has a checkpoint and one before it; should the kill land between
+    // the two renames (only the previous left), let it go on and try again.
+    let mut since = None;
+    for _ in 0..5 {
+        let mut child = run_until(&pipeline, &b, &ck, since).expect("the pull started");
+        let t = Instant::now();
+        while !(prev.exists() && ck.exists()) {
+            assert!(
+                t.elapsed() < Duration::from_secs(60),
+                "no second checkpoint"
+            );
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        child.kill().unwrap();
+        child.wait().unwrap();
+        let u = |p: &Path| tangle::checkpoint::read_meta(p).map_or(f64::NAN, |m| m.extension_ratio);
+        // Both, and at different u/L (a snapshot's checkpoint may share a sample's u/L).
+        if u(&ck) > u(&prev) {
+            break;
+        }
+        since = modified(&ck).or(modified(&prev));
     }
-    child.kill().unwrap();
-    child.wait().unwrap();
-    let newest = tangle::checkpoint::read_meta(&ck)
-        .map(|m| m.extension_ratio)
-        .ok();
+    assert!(
+        ck.exists() && prev.exists(),
+        "a checkpoint and the one before"
+    );
     let before = tangle::checkpoint::read_meta(&prev)
         .unwrap()
         .extension_ratio;
-    let len = std::fs::metadata(&ck).map_or(0, |m| m.len() as usize);
-    if newest.is_some() {
-        damage(&ck, len / 3, len / 3);
-    }
+    let newest = tangle::checkpoint::read_meta(&ck).unwrap().extension_ratio;
+    assert!(
+        newest > before,
+        "the newest is further: {newest} > {before}"
+    );
+    let len = std::fs::metadata(&ck).unwrap().len() as usize;
+    damage(&ck, len / 3, len / 3);
     let o = run_states(&pipeline, &b);
     let t = text(&o);
     assert!(o.status.success(), "{t}");
-    if newest.is_some() {
-        assert!(
-            t.contains("damaged checkpoint") && t.contains("set aside"),
-            "{t}"
-        );
-        assert!(
-            b.join(CHAIN)
-                .join("pull_N000000_checkpoint.h5.corrupt")
-                .exists()
-        );
-    }
+    assert!(
+        t.contains("damaged checkpoint") && t.contains("set aside"),
+        "{t}"
+    );
+    assert!(
+        b.join(CHAIN)
+            .join("pull_N000000_checkpoint.h5.corrupt")
+            .exists()
+    );
     assert!(
         t.contains(&format!("from checkpoint at u/L = {before:.3}")),
-        "continued from the previous checkpoint (u/L = {before:.3}; newest {newest:?}):\n{t}"
+        "continued from the previous checkpoint (u/L = {before:.3}; newest {newest:.3}):\n{t}"
     );
     assert!(
         !ck.exists() && !prev.exists(),
         "a finished pull removes both"
     );
     assert_same_files(&a, &b, "");
-    let _ = modified(&ck);
 }
 
 #[test]

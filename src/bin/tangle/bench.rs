@@ -198,6 +198,7 @@ pub fn bench(which: BenchCommand) -> anyhow::Result<()> {
             model,
             state,
             skin,
+            phases,
         } => {
             if let Some(t) = threads {
                 rayon::ThreadPoolBuilder::new()
@@ -232,7 +233,7 @@ pub fn bench(which: BenchCommand) -> anyhow::Result<()> {
                 world.skin,
                 rayon::current_num_threads()
             );
-            let r = time_steps(&mut world, warmup, steps);
+            let r = time_steps(&mut world, warmup, steps, phases);
             println!(
                 "{} steps in {:.3} s ({:.1} steps/s, {} neighbour rebuilds)",
                 r.steps,
@@ -245,6 +246,14 @@ pub fn bench(which: BenchCommand) -> anyhow::Result<()> {
                 "wall time per simulated second: {per_simulated_second:.4e} s ({:.4e} s per 20 Hz vibration cycle)",
                 per_simulated_second / 20.0
             );
+            if let Some(c) = &r.phases {
+                println!(
+                    "phases ({:.3} s of {:.3} s): {}",
+                    c.total(),
+                    r.seconds,
+                    c.report()
+                );
+            }
             println!("sphere-steps/s: {:.4e}", r.sphere_steps_per_second());
         }
     }
@@ -289,6 +298,7 @@ fn seed_study(knob: Knob, values: &[f64], study: &StudyArgs) -> anyhow::Result<(
     };
     let (name, flag, defaults): (&str, &str, &[f64]) = match knob {
         Knob::TimeStep => ("time_step", "time-step", &[0.125, 0.25, 0.5]),
+        Knob::RigidTimeStep => ("rigid_time_step", "rigid-time-step", &[0.25, 0.5, 1.0]),
         Knob::Stiffness => ("stiffness", "stiffness", &[1e8, 3e7, 1e7]),
         Knob::Spacing => ("spacing", "spacing", &[0.375e-3, 0.45e-3, 0.55e-3]),
     };
@@ -306,6 +316,7 @@ fn seed_study(knob: Knob, values: &[f64], study: &StudyArgs) -> anyhow::Result<(
             let mut spec = spec.clone();
             match knob {
                 Knob::TimeStep => spec.model.time_step_fraction = v,
+                Knob::RigidTimeStep => spec.model.rigid_time_step_fraction = Some(v),
                 Knob::Stiffness => spec.model.stiffness_ratio = v,
                 Knob::Spacing => spec.pluviation.staple.spacing = v,
             }

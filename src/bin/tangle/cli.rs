@@ -283,6 +283,10 @@ pub enum BenchCommand {
         /// Neighbour-list skin, m (default: the scene's, a quarter sphere diameter).
         #[arg(long)]
         skin: Option<f64>,
+        /// Also print the wall time of each phase of the step (motion, neighbours, bonds,
+        /// pairs, gather, reactions, body loads, watch); the clock itself costs a little.
+        #[arg(long)]
+        phases: bool,
     },
 }
 
@@ -312,6 +316,8 @@ pub struct StudyArgs {
 pub enum Knob {
     /// Fraction of the critical time step.
     TimeStep,
+    /// Fraction of the rigid staples' (contact-only) critical time step alone.
+    RigidTimeStep,
     /// Stiffness scaling E·l²/(m·g).
     Stiffness,
     /// Sphere spacing along the wire.
