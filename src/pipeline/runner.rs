@@ -362,6 +362,17 @@ fn worker(
 
 /// One line per stage: done, partial (with progress), pending, stale or corrupt.
 pub fn status(spec: &PipelineSpec, out: &Path) -> Vec<String> {
+    // A checkpoint, or the one before it (all a kill between their two renames leaves).
+    let checkpoint = |ck: std::path::PathBuf, hash: &str| match probe(&ck, hash) {
+        FileStatus::Valid(m) => Some((ck, m)),
+        _ => {
+            let prev = crate::checkpoint::previous_checkpoint(&ck);
+            match probe(&prev, hash) {
+                FileStatus::Valid(m) => Some((prev, m)),
+                _ => None,
+            }
+        }
+    };
     let word = |s: &FileStatus| match s {
         FileStatus::Missing => "pending".to_string(),
         FileStatus::Valid(_) => "done".to_string(),
@@ -375,13 +386,11 @@ pub fn status(spec: &PipelineSpec, out: &Path) -> Vec<String> {
             probe(&c.pluviation_file(), &c.pluviation_hash()),
             FileStatus::Valid(_)
         );
-        if !done
-            && matches!(
-                probe(&c.pluviation_checkpoint(), &c.pluviation_hash()),
-                FileStatus::Valid(_)
-            )
-        {
-            let t = read_state(&c.pluviation_checkpoint()).map_or(f64::NAN, |s| s.world.time);
+        if let (false, Some((ck, _))) = (
+            done,
+            checkpoint(c.pluviation_checkpoint(), &c.pluviation_hash()),
+        ) {
+            let t = read_state(&ck).map_or(f64::NAN, |s| s.world.time);
             pluviation = format!("partial: checkpoint at t = {t:.4} s");
         }
         lines.push(format!("{}: pluviation {pluviation}", c.label()));
@@ -390,7 +399,7 @@ pub fn status(spec: &PipelineSpec, out: &Path) -> Vec<String> {
         for &n in &c.cycles {
             vib.push(format!("N={n} {}", word(&probe(&c.vibration_file(n), &vh))));
         }
-        if let FileStatus::Valid(m) = probe(&c.vibration_checkpoint(), &vh) {
+        if let Some((_, m)) = checkpoint(c.vibration_checkpoint(), &vh) {
             vib.push(format!(
                 "partial: checkpoint at cycle {}/{}",
                 m.cycles, c.vibration.cycles
@@ -400,8 +409,7 @@ pub fn status(spec: &PipelineSpec, out: &Path) -> Vec<String> {
         for &n in &c.cycles {
             let mut pull = word(&probe(&c.pull_file(n), &c.pull_hash()));
             let done = matches!(probe(&c.pull_file(n), &c.pull_hash()), FileStatus::Valid(_));
-            if let (false, FileStatus::Valid(m)) =
-                (done, probe(&c.pull_checkpoint(n), &c.pull_hash()))
+            if let (false, Some((_, m))) = (done, checkpoint(c.pull_checkpoint(n), &c.pull_hash()))
             {
                 pull = format!(
                     "partial: checkpoint at u/L = {:.3}/{}",

@@ -144,3 +144,19 @@ fn a_seed_study_without_a_value_to_compare_exits_2_before_any_work() {
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("--values"), "{err}");
 }
+
+#[test]
+fn a_listing_whose_reader_stops_early_ends_quietly() {
+    // As `tangle jobs | head -1` once head has gone: the reader (`true`) exits before tangle
+    // starts writing, so its first line meets a closed pipe; tangle must end quietly, exit 0.
+    let o = std::process::Command::new("bash")
+        .arg("-c")
+        .arg("set -o pipefail; { sleep 0.5; \"$0\" jobs \"$1\"; } | true")
+        .arg(env!("CARGO_BIN_EXE_tangle"))
+        .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("pipelines/paper.toml"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+}

@@ -215,9 +215,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
         }
         Command::Jobs { pipeline } => {
-            for id in tangle::pipeline::job_ids(&load_pipeline(&pipeline)?) {
-                println!("{id}");
-            }
+            print_lines(tangle::pipeline::job_ids(&load_pipeline(&pipeline)?))?;
         }
         Command::Slurm {
             pipeline,
@@ -303,10 +301,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Status { pipeline, out } => {
             let spec = load_pipeline(&pipeline)?;
             let out = out.unwrap_or_else(|| Path::new("runs").join(&spec.name));
-            println!("pipeline `{}` in {}", spec.name, out.display());
-            for line in tangle::pipeline::status(&spec, &out) {
-                println!("  {line}");
-            }
+            let head = format!("pipeline `{}` in {}", spec.name, out.display());
+            let lines = tangle::pipeline::status(&spec, &out);
+            print_lines(std::iter::once(head).chain(lines.into_iter().map(|l| format!("  {l}"))))?;
         }
         Command::Scene { file, out } => run_scene(&file, out)?,
         Command::Export { dir, format, out } => {
@@ -381,4 +378,21 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Bench { which } => bench::bench(which)?,
     }
     Ok(())
+}
+
+/// Prints `lines` to stdout; a reader that stops early (`tangle status | head`) ends the output
+/// quietly instead of with a panic on the broken pipe.
+fn print_lines(lines: impl IntoIterator<Item = String>) -> std::io::Result<()> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    for line in lines {
+        match writeln!(out, "{line}") {
+            Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => return Ok(()),
+            r => r?,
+        }
+    }
+    match out.flush() {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        r => r,
+    }
 }
