@@ -74,6 +74,18 @@ pub fn run_states(pipeline: &Path, out: &Path) -> Output {
         .unwrap()
 }
 
+/// What `tangle status PIPELINE --out OUT` prints.
+pub fn status(pipeline: &Path, out: &Path) -> String {
+    let o = tangle()
+        .arg("status")
+        .arg(pipeline)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap();
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
 /// Every `.h5` file under `dir`, relative path → content dump.
 pub fn dump_dir(dir: &Path) -> BTreeMap<String, BTreeMap<String, Vec<u64>>> {
     let mut out = BTreeMap::new();

@@ -159,14 +159,7 @@ fn a_damaged_newest_checkpoint_falls_back_to_the_one_before() {
     // With only the previous one left (a kill between the renames), status still sees it.
     let away = ck.with_extension("h5.away");
     std::fs::rename(&ck, &away).unwrap();
-    let status = tangle()
-        .arg("status")
-        .arg(&pipeline)
-        .arg("--out")
-        .arg(&b)
-        .output()
-        .unwrap();
-    let status = String::from_utf8_lossy(&status.stdout);
+    let status = status(&pipeline, &b);
     assert!(
         status.contains(&format!("partial: checkpoint at u/L = {before:.3}")),
         "{status}"

@@ -154,14 +154,7 @@ fn sigterm_mid_pull_saves_a_checkpoint_exits_3_and_resumes_bit_identical() {
     );
     assert!(!b.join(CHAIN).join("pull_N000000.h5").exists());
 
-    let status = tangle()
-        .arg("status")
-        .arg(&pipeline)
-        .arg("--out")
-        .arg(&b)
-        .output()
-        .unwrap();
-    let status = String::from_utf8_lossy(&status.stdout);
+    let status = status(&pipeline, &b);
     assert!(status.contains("partial: checkpoint at u/L"), "{status}");
 
     let again = run_states(&pipeline, &b);
