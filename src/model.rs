@@ -88,9 +88,7 @@ impl ModelParams {
 
     /// Checks every field's range.
     pub fn validate(&self) -> Result<(), ModelError> {
-        let rigid = self
-            .rigid_time_step_fraction
-            .unwrap_or(self.time_step_fraction);
+        let rigid = self.time_step_fraction_for(crate::rigid::StapleModel::Rigid);
         let checks: [(&'static str, f64, bool, &'static str); 10] = [
             (
                 "rigid_time_step_fraction",

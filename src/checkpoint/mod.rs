@@ -11,8 +11,8 @@ pub mod state;
 
 pub use read::{read_meta, read_state};
 pub use state::{
-    Series, StateFile, StateMeta, previous_checkpoint, temporary, write_checkpoint,
-    write_diagnostic, write_state,
+    Series, StateFile, StateMeta, previous_checkpoint, write_checkpoint, write_diagnostic,
+    write_state,
 };
 
 /// Version of the layout; bumped on any incompatible change.

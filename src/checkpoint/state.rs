@@ -238,7 +238,7 @@ pub fn previous_checkpoint(path: &Path) -> std::path::PathBuf {
 }
 
 /// The temporary file a state is written to before its rename.
-pub fn temporary(path: &Path) -> std::path::PathBuf {
+fn temporary(path: &Path) -> std::path::PathBuf {
     path.with_extension("h5.tmp")
 }
 

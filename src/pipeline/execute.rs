@@ -3,7 +3,7 @@
 //! hash that make them count as done.
 
 use super::files::{
-    FileStatus, probe, read_checkpoint, remove_checkpoints, set_aside, set_aside_text,
+    FileStatus, checkpoints, probe, read_checkpoint, remove_checkpoints, set_aside, set_aside_text,
 };
 use super::job::Chain;
 use super::progress::Progress;
@@ -317,7 +317,8 @@ fn vibration_start(chain: &Chain, hash: &str, progress: &Progress) -> Result<Vib
                 }
             }
         }
-        for p in [crate::checkpoint::previous_checkpoint(&ck), ck] {
+        // Oldest first: on a tie of cycles the newest, pushed last, wins below.
+        for p in checkpoints(&ck).into_iter().rev() {
             match probe(&p, hash) {
                 FileStatus::Valid(m) if m.cycles < first_missing => candidates.push((m.cycles, p)),
                 FileStatus::Corrupt(e) => say(

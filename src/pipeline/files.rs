@@ -32,8 +32,7 @@ pub fn probe(path: &Path, hash: &str) -> FileStatus {
 
 /// Every output of a chain with the hash it must carry.
 pub fn outputs(chain: &Chain) -> Vec<(PathBuf, String)> {
-    let checkpoint =
-        |path: PathBuf, hash: String| [(previous_checkpoint(&path), hash.clone()), (path, hash)];
+    let checkpoint = |path: PathBuf, hash: String| checkpoints(&path).map(|p| (p, hash.clone()));
     let mut v = vec![(chain.pluviation_file(), chain.pluviation_hash())];
     v.extend(checkpoint(
         chain.pluviation_checkpoint(),
@@ -110,11 +109,26 @@ pub fn set_aside_text(path: &Path) -> String {
     set_aside(path).unwrap_or_else(|e| e)
 }
 
+/// A stage's checkpoint files, newest first: `ck` and the one before it ([`previous_checkpoint`]).
+pub fn checkpoints(ck: &Path) -> [PathBuf; 2] {
+    [ck.to_path_buf(), previous_checkpoint(ck)]
+}
+
+/// The newest of a stage's checkpoints made with `hash`, by its meta data alone (for status).
+pub fn newest_checkpoint(ck: &Path, hash: &str) -> Option<(PathBuf, StateMeta)> {
+    checkpoints(ck)
+        .into_iter()
+        .find_map(|p| match probe(&p, hash) {
+            FileStatus::Valid(m) => Some((p, m)),
+            _ => None,
+        })
+}
+
 /// The newest checkpoint of a stage that reads back whole: `ck`, or the one before it
 /// ([`previous_checkpoint`]) if `ck` is missing, damaged or of another configuration. A damaged
 /// one is set aside, with a line to `say`.
 pub fn read_checkpoint(ck: &Path, hash: &str, say: &mut dyn FnMut(&str)) -> Option<StateFile> {
-    for path in [ck.to_path_buf(), previous_checkpoint(ck)] {
+    for path in checkpoints(ck) {
         match probe(&path, hash) {
             FileStatus::Valid(_) => match read_state(&path) {
                 Ok(file) => return Some(file),
@@ -135,6 +149,7 @@ pub fn read_checkpoint(ck: &Path, hash: &str, say: &mut dyn FnMut(&str)) -> Opti
 
 /// Removes a finished stage's checkpoints (the newest and the one before).
 pub fn remove_checkpoints(ck: &Path) {
-    let _ = std::fs::remove_file(ck);
-    let _ = std::fs::remove_file(previous_checkpoint(ck));
+    for p in checkpoints(ck) {
+        let _ = std::fs::remove_file(p);
+    }
 }

@@ -8,7 +8,7 @@
 //! a job that finds its input damaged sets it aside and waits for its producer to run again.
 
 use super::execute::{self, Stop};
-use super::files::{FileStatus, Preflight, preflight, probe};
+use super::files::{FileStatus, Preflight, newest_checkpoint, preflight, probe};
 use super::job::{Chain, JobGraph, StageKey};
 use super::lock::Lock;
 use super::progress::Progress;
@@ -363,16 +363,7 @@ fn worker(
 /// One line per stage: done, partial (with progress), pending, stale or corrupt.
 pub fn status(spec: &PipelineSpec, out: &Path) -> Vec<String> {
     // A checkpoint, or the one before it (all a kill between their two renames leaves).
-    let checkpoint = |ck: std::path::PathBuf, hash: &str| match probe(&ck, hash) {
-        FileStatus::Valid(m) => Some((ck, m)),
-        _ => {
-            let prev = crate::checkpoint::previous_checkpoint(&ck);
-            match probe(&prev, hash) {
-                FileStatus::Valid(m) => Some((prev, m)),
-                _ => None,
-            }
-        }
-    };
+    let checkpoint = |ck: std::path::PathBuf, hash: &str| newest_checkpoint(&ck, hash);
     let word = |s: &FileStatus| match s {
         FileStatus::Missing => "pending".to_string(),
         FileStatus::Valid(_) => "done".to_string(),
