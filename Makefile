@@ -2,7 +2,7 @@
 CARGO ?= cargo
 TANGLE := target/release/tangle
 
-.PHONY: all build test bench stability sweep paper deps pyenv lammps-golden fmt clean
+.PHONY: all build test bench bench-rigid stability sweep paper deps pyenv lammps-golden fmt clean
 
 all: build
 
@@ -58,7 +58,7 @@ bench: build
 	@for scene in pluviation vibration; do \
 	  for n in 100 300 1000; do \
 	    steps=$$( [ $$n -le 100 ] && echo 3000 || { [ $$n -le 300 ] && echo 1500 || echo 500; } ); \
-	    t=$$($(TANGLE) bench speed --scene $$scene --staples $$n --steps $$steps $${TANGLE_THREADS:+--threads $$TANGLE_THREADS} | tail -1 | awk '{print $$2}'); \
+	    t=$$($(TANGLE) bench speed --scene $$scene --staples $$n --steps $$steps $${TANGLE_THREADS:+--threads $$TANGLE_THREADS} | grep '^sphere-steps/s' | awk '{print $$2}'); \
 	    $(TANGLE) bench lammps-scene --scene $$scene --staples $$n --out $(BENCH_DIR)/$$scene-$$n >/dev/null; \
 	    l=$$(reference/lammps/run_bench.sh $(BENCH_DIR)/$$scene-$$n --steps $$steps --warmup 200 | tail -1 | awk '{print $$2}'); \
 	    printf '%-11s %7s %7s %12.4e %12.4e %7.2f\n' $$scene $$n $$steps $$t $$l $$(awk "BEGIN { print $$t / $$l }"); \
@@ -69,6 +69,21 @@ bench: build
 	  r=$$($(TANGLE) bench speed --scene vibration --staples 1000 --steps 300 --model rigid | grep 'per simulated second' | awk '{print $$6}'); \
 	  printf 'flexible %12.4e  rigid %12.4e  flexible/rigid %7.2f\n' $$f $$r $$(awk "BEGIN { print $$f / $$r }")
 	@printf 'entanglement count: '; $(TANGLE) bench entanglement --staples 1000
+	@$(MAKE) --no-print-directory bench-rigid
+
+## make bench-rigid: one vibration cycle of the settled 1,000-staple θ = 20° bed (rigid, the
+## shipped step of 0.5 of critical), by the segment path and by the sphere path it replaced,
+## timed in the same run. The bed is pluviated once into $(BENCH_BED_DIR) (about a minute).
+BENCH_BED_DIR := target/bench-bed
+BENCH_BED := $(BENCH_BED_DIR)/theta020.0_seed1/pluviation.h5
+$(BENCH_BED):
+	$(TANGLE) run pipelines/rigid1000_theta20.toml --out $(BENCH_BED_DIR) --only theta020.0_seed1/pluviation >/dev/null
+bench-rigid: build $(BENCH_BED)
+	@echo "== one vibration cycle of the settled 1000-staple theta = 20 bed, rigid staples: segment path vs sphere path =="
+	@s=$$($(TANGLE) bench speed --state $(BENCH_BED) --model rigid --scene vibration --steps 7796 --warmup 0 --rigid-path segments $${TANGLE_THREADS:+--threads $$TANGLE_THREADS} | tail -1 | awk '{print $$5}'); \
+	  p=$$($(TANGLE) bench speed --state $(BENCH_BED) --model rigid --scene vibration --steps 7796 --warmup 0 --rigid-path spheres $${TANGLE_THREADS:+--threads $$TANGLE_THREADS} | tail -1 | awk '{print $$5}'); \
+	  printf 'segments %8.3f s per cycle  spheres %8.3f s per cycle  spheres/segments %6.2f\n' $$s $$p $$(awk "BEGIN { print $$p / $$s }"); \
+	  echo "wall s per cycle: $$s"
 
 ## make stability: the time step from 0.1x to 2x the critical step, 1e6 steps of a 5-staple bed
 ## settling and vibrating each, with the engine's watch on, flexible and rigid staples (about

@@ -43,6 +43,8 @@ def check(path):
         for group, spec in SCHEMA["optional_groups"].items():
             if group in f:
                 expected.update(spec["datasets"])
+                # Written whenever known (e.g. not before a converted world's first step).
+                expected.update({k: v for k, v in spec.get("optional_datasets", {}).items() if k in f})
         for name, spec in expected.items():
             if name not in f:
                 errors.append(f"missing dataset {name}")

@@ -69,6 +69,11 @@ pub struct SpeedResult {
     pub rebuilds: u64,
     /// Wall time per phase of the timed steps, if asked for.
     pub phases: Option<crate::step::PhaseClock>,
+    /// Sphere pairs listed at the end, and how many of them touch.
+    pub listed_pairs: (usize, usize),
+    /// Segment pairs listed at the end and segment-list builds during the timed steps
+    /// (rigid staples on the segment path; zeros otherwise).
+    pub segment_lists: (usize, u64),
 }
 
 impl SpeedResult {
@@ -78,11 +83,18 @@ impl SpeedResult {
     }
 }
 
-/// Times `steps` steps of `world` after `warmup` untimed steps.
-pub fn time_steps(world: &mut World, warmup: u64, steps: u64, phases: bool) -> SpeedResult {
-    let mut stepper = Stepper::new(world);
+/// Times `steps` steps of `world` after `warmup` untimed steps, rigid staples on `path`.
+pub fn time_steps(
+    world: &mut World,
+    warmup: u64,
+    steps: u64,
+    phases: bool,
+    path: crate::step::RigidPath,
+) -> SpeedResult {
+    let mut stepper = Stepper::with_rigid_path(world, path);
     stepper.run(world, warmup);
     let rebuilds0 = stepper.neighbors.rebuilds;
+    let builds0 = stepper.segments.segment_builds;
     if phases {
         stepper.clock = Some(crate::step::PhaseClock::default());
     }
@@ -95,6 +107,19 @@ pub fn time_steps(world: &mut World, warmup: u64, steps: u64, phases: bool) -> S
         seconds,
         rebuilds: stepper.neighbors.rebuilds - rebuilds0,
         phases: stepper.clock.take(),
+        listed_pairs: (
+            world.contacts.len(),
+            world
+                .contacts
+                .shear
+                .iter()
+                .filter(|s| **s != nalgebra::Vector3::zeros())
+                .count(),
+        ),
+        segment_lists: (
+            stepper.segments.listed_pairs(),
+            stepper.segments.segment_builds - builds0,
+        ),
     }
 }
 

@@ -43,22 +43,95 @@ pub struct NeighborList {
     chunk_partners: Vec<Vec<u32>>,
     /// Rigid staples: each body at the last build (empty otherwise).
     body_reference: Vec<BodyReference>,
+    /// Per body, how far it moved since the last build (scratch of the rebuild test).
+    moves: Vec<f64>,
     /// Number of rebuilds so far.
     pub rebuilds: u64,
     built: bool,
 }
 
-/// A rigid body as the list was built: what its rebuild test measures from.
+/// A rigid body as a list was built: what its rebuild test measures from.
 #[derive(Debug, Clone, Copy)]
-struct BodyReference {
+pub(crate) struct BodyReference {
     centre: Vector3<f64>,
     orientation: UnitQuaternion<f64>,
     /// Its backbone vertices in the world, m.
     vertices: [Vector3<f64>; 4],
 }
 
+/// Every body of `b` as it is now, the reference of a later [`largest_body_moves`] (empty
+/// when the bodies have no bounds).
+pub(crate) fn body_references(b: &RigidBodies, out: &mut Vec<BodyReference>) {
+    out.clear();
+    if b.bounds.len() != b.len() {
+        return;
+    }
+    out.extend((0..b.len()).map(|k| {
+        let (x, q) = (b.position[k], b.orientation[k]);
+        BodyReference {
+            centre: x,
+            orientation: q,
+            vertices: b.bounds[k]
+                .vertices
+                .map(|v| x + q.transform_vector(&b.offset[v as usize])),
+        }
+    }));
+}
+
+/// The two largest bounds, over the bodies, on how far any sphere of a body has moved since
+/// `reference`, relative to the mean centre displacement u. A sphere at body offset o moves by
+/// |ΔX − u + (R − R₀)·o|: convex in o, so along each straight piece of the backbone its
+/// largest value is at a vertex. A sphere off the backbone by at most δ adds at most
+/// ‖R − R₀‖·δ = 2·sin(φ/2)·δ, with φ the angle turned since the build (2·sin(φ/2) is twice
+/// the length of the vector part of q₀⁻¹q). The bound is never below the true displacement,
+/// so a list with a skin above the sum of the two still holds every pair it must. The two
+/// largest are exact whatever the split, so any thread count agrees.
+pub(crate) fn largest_body_moves(
+    reference: &[BodyReference],
+    b: &RigidBodies,
+    bounds: &mut Vec<f64>,
+) -> (f64, f64) {
+    body_moves(reference, b, bounds);
+    bounds
+        .par_iter()
+        .with_min_len(64)
+        .map(|&m| (m, 0.0))
+        .reduce(|| (0.0, 0.0), top_two)
+}
+
+/// Per body, the bound of [`largest_body_moves`] on how far its spheres have moved since
+/// `reference` relative to the mean centre displacement, m, into `out`.
+pub(crate) fn body_moves(reference: &[BodyReference], b: &RigidBodies, out: &mut Vec<f64>) {
+    let shift = b
+        .position
+        .iter()
+        .zip(reference)
+        .map(|(x, r)| x - r.centre)
+        .sum::<Vector3<f64>>()
+        / b.len().max(1) as f64;
+    (0..b.len())
+        .into_par_iter()
+        .with_min_len(64)
+        .map(|k| {
+            let (r, bounds) = (&reference[k], &b.bounds[k]);
+            if bounds.reach <= 0.0 {
+                return 0.0;
+            }
+            let (x, q) = (&b.position[k], &b.orientation[k]);
+            let vertices = (0..4)
+                .map(|c| {
+                    let o = &b.offset[bounds.vertices[c] as usize];
+                    (x + q.transform_vector(o) - r.vertices[c] - shift).norm()
+                })
+                .fold(0.0, f64::max);
+            let turn = (r.orientation.inverse() * q).into_inner().imag().norm();
+            vertices + 2.0 * turn * bounds.off_backbone
+        })
+        .collect_into_vec(out);
+}
+
 /// The two largest of two (largest, second) pairs.
-fn top_two(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
+pub(crate) fn top_two(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
     let mut v = [a.0, a.1, b.0, b.1];
     v.sort_by(|x, y| y.total_cmp(x));
     (v[0], v[1])
@@ -141,43 +214,10 @@ impl NeighborList {
         first.sqrt() + second.sqrt() > skin
     }
 
-    /// The rebuild test of rigid staples, one body at a time rather than one sphere. Relative
-    /// to the mean centre displacement u, a sphere at body offset o moves by
-    /// |ΔX − u + (R − R₀)·o|: convex in o, so along each straight piece of the backbone its
-    /// largest value is at a vertex. A sphere off the backbone by at most δ adds at most
-    /// ‖R − R₀‖·δ = 2·sin(φ/2)·δ, with φ the angle turned since the build (2·sin(φ/2) is twice
-    /// the length of the vector part of q₀⁻¹q). The bound is never below the true
-    /// displacement, so the list still holds every touching pair.
+    /// The rebuild test of rigid staples, one body at a time rather than one sphere (see
+    /// [`largest_body_moves`]).
     fn bodies_moved_past(&mut self, b: &RigidBodies, skin: f64) -> bool {
-        let reference = &self.body_reference;
-        let shift = b
-            .position
-            .iter()
-            .zip(reference)
-            .map(|(x, r)| x - r.centre)
-            .sum::<Vector3<f64>>()
-            / b.len().max(1) as f64;
-        let bound = |k: usize| {
-            let (r, bounds) = (&reference[k], &b.bounds[k]);
-            if bounds.reach <= 0.0 {
-                return 0.0;
-            }
-            let (x, q) = (&b.position[k], &b.orientation[k]);
-            let vertices = (0..4)
-                .map(|c| {
-                    let o = &b.offset[bounds.vertices[c] as usize];
-                    (x + q.transform_vector(o) - r.vertices[c] - shift).norm()
-                })
-                .fold(0.0, f64::max);
-            let turn = (r.orientation.inverse() * q).into_inner().imag().norm();
-            vertices + 2.0 * turn * bounds.off_backbone
-        };
-        // The two largest bounds are exact whatever the split, so any thread count agrees.
-        let (first, second) = (0..b.len())
-            .into_par_iter()
-            .with_min_len(64)
-            .map(|k| (bound(k), 0.0))
-            .reduce(|| (0.0, 0.0), top_two);
+        let (first, second) = largest_body_moves(&self.body_reference, b, &mut self.moves);
         // 1 pm covers the round-off of placing spheres from their bodies.
         first + second + 1e-12 > skin
     }
@@ -192,42 +232,7 @@ impl NeighborList {
         bodies: Option<&RigidBodies>,
     ) {
         let n = p.len();
-        self.rebuilds += 1;
-        self.built = true;
-        self.reference.clear();
-        self.reference.extend_from_slice(&p.position);
-        self.body_reference.clear();
-        if let Some(b) = bodies.filter(|b| b.bounds.len() == b.len()) {
-            self.body_reference.extend((0..b.len()).map(|k| {
-                let (x, q) = (b.position[k], b.orientation[k]);
-                BodyReference {
-                    centre: x,
-                    orientation: q,
-                    vertices: b.bounds[k]
-                        .vertices
-                        .map(|v| x + q.transform_vector(&b.offset[v as usize])),
-                }
-            }));
-        }
-        std::mem::swap(&mut self.old_first, &mut store.first);
-        std::mem::swap(&mut self.old_partner, &mut store.partner);
-        std::mem::swap(&mut self.old_shear, &mut store.shear);
-        if self.old_first.len() != n + 1 {
-            // A world whose sphere count changed has no history to carry.
-            self.old_first.clear();
-            self.old_first.resize(n + 1, 0);
-            self.old_partner.clear();
-            self.old_shear.clear();
-        }
-        store.first.clear();
-        store.first.resize(n + 1, 0);
-        if n == 0 {
-            store.partner.clear();
-            store.shear.clear();
-            self.pair_first.clear();
-            self.incoming_first.clear();
-            self.incoming_first.push(0);
-            self.incoming_pair.clear();
+        if !self.begin(&p.position, store, bodies) {
             return;
         }
         self.bin(p, skin);
@@ -282,6 +287,74 @@ impl NeighborList {
                     *count = (buffer.len() - start) as u32;
                 }
             });
+        self.install(n, chunks, store);
+    }
+
+    /// The rebuild of the segment contact path ([`crate::step`]): `list` fills, from the
+    /// sphere centres `positions`, the per-sphere counts (`counts`, one per sphere) and the
+    /// partner buffers laid end to end in sphere order (each sphere's partners ascending), and
+    /// returns how many buffers it used; history is carried as by [`NeighborList::rebuild`].
+    pub(crate) fn rebuild_listed(
+        &mut self,
+        positions: &[Vector3<f64>],
+        store: &mut ContactStore,
+        bodies: &RigidBodies,
+        list: impl FnOnce(&mut Vec<Vec<u32>>, &mut [u32]) -> usize,
+    ) {
+        let n = positions.len();
+        if !self.begin(positions, store, Some(bodies)) {
+            return;
+        }
+        self.counts.clear();
+        self.counts.resize(n, 0);
+        let chunks = list(&mut self.chunk_partners, &mut self.counts);
+        self.install(n, chunks, store);
+    }
+
+    /// Starts a rebuild: the reference positions and bodies, the old lists kept aside for
+    /// their history. False (and an empty list) when there are no spheres.
+    fn begin(
+        &mut self,
+        positions: &[Vector3<f64>],
+        store: &mut ContactStore,
+        bodies: Option<&RigidBodies>,
+    ) -> bool {
+        let n = positions.len();
+        self.rebuilds += 1;
+        self.built = true;
+        self.reference.clear();
+        self.reference.extend_from_slice(positions);
+        self.body_reference.clear();
+        if let Some(b) = bodies {
+            body_references(b, &mut self.body_reference);
+        }
+        std::mem::swap(&mut self.old_first, &mut store.first);
+        std::mem::swap(&mut self.old_partner, &mut store.partner);
+        std::mem::swap(&mut self.old_shear, &mut store.shear);
+        if self.old_first.len() != n + 1 {
+            // A world whose sphere count changed has no history to carry.
+            self.old_first.clear();
+            self.old_first.resize(n + 1, 0);
+            self.old_partner.clear();
+            self.old_shear.clear();
+        }
+        store.first.clear();
+        store.first.resize(n + 1, 0);
+        if n == 0 {
+            store.partner.clear();
+            store.shear.clear();
+            self.pair_first.clear();
+            self.incoming_first.clear();
+            self.incoming_first.push(0);
+            self.incoming_pair.clear();
+            return false;
+        }
+        true
+    }
+
+    /// Lays the first `chunks` partner buffers into `store` as CSR (with `counts` per
+    /// sphere), carries the history of surviving pairs and indexes the pairs by second sphere.
+    fn install(&mut self, n: usize, chunks: usize, store: &mut ContactStore) {
         for i in 0..n {
             store.first[i + 1] = store.first[i] + self.counts[i];
         }

@@ -59,6 +59,53 @@ where
         });
 }
 
+/// Collects `f(k, &mut a[offsets[k]..offsets[k+1]], &mut b[offsets[k]..offsets[k+1]])` for
+/// every k into `out`, in parallel, k in order.
+///
+/// # Panics
+/// If `offsets` is not non-decreasing or its last entry exceeds either slice's length.
+pub fn map_segments_mut2<A, B, R, F>(
+    a: &mut [A],
+    b: &mut [B],
+    offsets: &[u32],
+    min_len: usize,
+    out: &mut Vec<R>,
+    f: F,
+) where
+    A: Send,
+    B: Send,
+    R: Send,
+    F: Fn(usize, &mut [A], &mut [B]) -> R + Sync + Send,
+{
+    assert!(
+        offsets.windows(2).all(|w| w[0] <= w[1]),
+        "offsets must be sorted"
+    );
+    assert!(
+        offsets
+            .last()
+            .is_none_or(|&e| e as usize <= a.len() && e as usize <= b.len()),
+        "offsets past the end"
+    );
+    let (pa, pb) = (SendPtr(a.as_mut_ptr()), SendPtr(b.as_mut_ptr()));
+    (0..offsets.len().saturating_sub(1))
+        .into_par_iter()
+        .with_min_len(min_len)
+        .map(|k| {
+            let (lo, hi) = (offsets[k] as usize, offsets[k + 1] as usize);
+            // SAFETY: as in `for_each_segment_mut`, the ranges are disjoint and inside both
+            // slices, which stay mutably borrowed for the whole call.
+            let (sa, sb) = unsafe {
+                (
+                    std::slice::from_raw_parts_mut(pa.get().add(lo), hi - lo),
+                    std::slice::from_raw_parts_mut(pb.get().add(lo), hi - lo),
+                )
+            };
+            f(k, sa, sb)
+        })
+        .collect_into_vec(out);
+}
+
 /// Maximum of `f(x)` over `items` (exact whatever the order, so deterministic).
 pub fn par_max<T: Sync>(items: &[T], f: impl Fn(&T) -> f64 + Sync + Send) -> f64 {
     items

@@ -143,6 +143,44 @@ impl Boundary {
         }
     }
 
+    /// Signed distance of `x` from the boundary displaced by `offset`, m, for a plane; `None`
+    /// for other shapes.
+    #[inline]
+    pub fn plane_distance(&self, offset: &Vector3<f64>, x: &Vector3<f64>) -> Option<f64> {
+        match &self.shape {
+            Shape::Plane(p) => Some(p.distance(&(x - offset))),
+            Shape::Cylinder(_) => None,
+        }
+    }
+
+    /// Whether a sphere of radius `r` centred anywhere on the segment from `a` to `b` could
+    /// touch the boundary (displaced by `offset`) at time `t`: [`Boundary::may_touch`] for a
+    /// capsule. A plane's distance is linear along the segment, so its least is at an end; a
+    /// rod's radial offset is affine in the point, so its least is the distance from the axis
+    /// to the segment's radial image.
+    #[inline]
+    pub fn capsule_may_touch(
+        &self,
+        offset: &Vector3<f64>,
+        t: f64,
+        a: &Vector3<f64>,
+        b: &Vector3<f64>,
+        r: f64,
+    ) -> bool {
+        let (a, b) = (a - offset, b - offset);
+        match &self.shape {
+            Shape::Plane(p) => p.distance(&a).min(p.distance(&b)) < r,
+            Shape::Cylinder(c) => {
+                let rod = c.radius_at(t);
+                let (ra, rb) = (c.radial(&a), c.radial(&b));
+                let zero = Vector3::zeros();
+                rod > 0.0
+                    && crate::rigid::segments::segment_distance2(&zero, &zero, &ra, &rb)
+                        < (rod + r) * (rod + r)
+            }
+        }
+    }
+
     /// Velocity of the boundary's surface at time `t`, m/s (rigid translation).
     #[inline]
     pub fn velocity(&self, t: f64) -> Vector3<f64> {

@@ -218,8 +218,18 @@ fn read_body(f: &hdf5::File) -> hdf5::Result<Body> {
             frozen: frozen.iter().map(|&b| b != 0).collect(),
             offset: read_vec3(&g, "sphere_offset")?,
             sphere_orientation: read_quat(&g, "sphere_orientation")?,
+            loads: Vec::new(),
             bounds: Vec::new(),
         };
+        let mut r = r;
+        // Body loads are stored since the segment contact path; older states sum them from
+        // the spheres when stepping resumes.
+        if g.link_exists("force") && g.link_exists("torque") {
+            let (f, t) = (read_vec3(&g, "force")?, read_vec3(&g, "torque")?);
+            if f.len() == r.len() && t.len() == r.len() {
+                r.loads = f.into_iter().zip(t).collect();
+            }
+        }
         if r.len() != staples.len() || r.offset.len() != n || r.sphere_orientation.len() != n {
             return Ok(Err(
                 "rigid/* do not match the staple and sphere counts".into()

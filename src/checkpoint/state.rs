@@ -469,6 +469,11 @@ fn write_file(path: &Path, w: &World, meta: &StateMeta, series: &[Series]) -> hd
         )?;
         vec3s(&g, "sphere_offset", &r.offset, "m")?;
         quats(&g, "sphere_orientation", &r.sphere_orientation)?;
+        if r.loads.len() == r.len() {
+            let (force, torque): (Vec<_>, Vec<_>) = r.loads.iter().copied().unzip();
+            vec3s(&g, "force", &force, "N")?;
+            vec3s(&g, "torque", &torque, "N m")?;
+        }
     }
 
     for s in series {

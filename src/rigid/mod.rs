@@ -15,6 +15,7 @@
 
 pub mod mass;
 pub mod rotation;
+pub mod segments;
 mod switch;
 
 pub use switch::{FLEXIBLE_SKIN_DIAMETERS, RIGID_SKIN_DIAMETERS};
@@ -65,6 +66,10 @@ pub struct RigidBodies {
     pub offset: Vec<Vector3<f64>>,
     /// Per sphere: its orientation relative to its body's (kept for the bond frames).
     pub sphere_orientation: Vec<UnitQuaternion<f64>>,
+    /// Per body: force (N) and torque about the centre of mass (N·m) of the last force
+    /// evaluation, as the next half kick uses them; empty when not known (states stored before
+    /// they were: the loads are then summed from the spheres' forces).
+    pub loads: Vec<(Vector3<f64>, Vector3<f64>)>,
     /// Per body: where its spheres can be, derived from `offset`, the staple shapes and the
     /// sphere radii by [`RigidBodies::set_bounds`] (not stored).
     pub bounds: Vec<BodyBounds>,
@@ -229,7 +234,7 @@ impl RigidBodies {
 
     /// Each body's rotation matrix and world angular velocity into `out` (once per step, not
     /// per sphere).
-    fn frames(&self, out: &mut Vec<(Matrix3<f64>, Vector3<f64>)>) {
+    pub(crate) fn frames(&self, out: &mut Vec<(Matrix3<f64>, Vector3<f64>)>) {
         (0..self.len())
             .into_par_iter()
             .with_min_len(MIN_LEN)
@@ -319,9 +324,9 @@ impl RigidBodies {
             .collect_into_vec(out);
     }
 
-    /// Velocity Verlet's half kick: v += F/m·h, L += τ·h.
-    pub fn kick(&mut self, loads: &[(Vector3<f64>, Vector3<f64>)], h: f64) {
-        let (mass, frozen) = (&self.mass, &self.frozen);
+    /// Velocity Verlet's half kick by [`RigidBodies::loads`]: v += F/m·h, L += τ·h.
+    pub fn kick(&mut self, h: f64) {
+        let (mass, frozen, loads) = (&self.mass, &self.frozen, &self.loads);
         self.velocity
             .par_iter_mut()
             .zip(self.angular_momentum.par_iter_mut())

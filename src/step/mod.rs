@@ -18,13 +18,15 @@ use crate::watch::{Failure, Watch};
 use crate::world::{WALL_SLOTS, WallSlot, World};
 
 mod phases;
+mod segments;
 mod verlet;
 mod walls;
 use nalgebra::Vector3;
 pub use phases::{Phase, PhaseClock};
 use rayon::prelude::*;
+pub use segments::{RigidPath, SEGMENT_MARGIN_SKINS, SegmentPath};
 use verlet::{drift, half_kick};
-use walls::{WallOut, boundary_forces, bounding_sphere, reachable_boundaries};
+use walls::{SphereMotion, WallOut, boundary_forces, bounding_sphere, reachable_boundaries};
 
 #[derive(Debug, Clone, Copy, Default)]
 struct PairOut {
@@ -61,10 +63,13 @@ pub struct Stepper {
     /// `staple_reach` of the previous evaluation: a boundary a staple touched then may hold
     /// wall history to clear now; a staple with no bit in either skips its boundaries.
     staple_reach_before: Vec<u64>,
-    /// Rigid staples only: each body's force and torque about its centre of mass.
-    body_loads: Vec<(Vector3<f64>, Vector3<f64>)>,
-    /// The step whose forces `body_loads` sums (the next step's first half kick reuses it).
+    /// The step whose forces the rigid bodies' loads sum (the next step's first half kick
+    /// reuses them).
     body_loads_step: Option<u64>,
+    /// How rigid staples' forces are evaluated.
+    rigid_path: RigidPath,
+    /// Scratch of the segment path.
+    pub segments: SegmentPath,
     /// Rigid staples only: each body's rotation matrix and angular velocity.
     body_frames: Vec<(nalgebra::Matrix3<f64>, Vector3<f64>)>,
     /// Rigid staples: the last step placed the spheres' centres but not yet their final
@@ -83,14 +88,32 @@ pub struct Stepper {
 }
 
 impl Stepper {
-    /// Scratch sized for `world`.
+    /// Scratch sized for `world`; rigid staples take the segment path.
     pub fn new(world: &World) -> Self {
+        Self::with_rigid_path(world, RigidPath::default())
+    }
+
+    /// Scratch sized for `world`, rigid staples evaluated by `path` (the two agree to
+    /// round-off; [`RigidPath::Spheres`] is the reference the segment path is tested and
+    /// timed against).
+    pub fn with_rigid_path(world: &World, path: RigidPath) -> Self {
         let mut s = Self {
             watch: Watch::for_world(world),
+            rigid_path: path,
             ..Self::default()
         };
         s.index_bonds(world);
         s
+    }
+
+    /// The path rigid staples' forces take.
+    pub fn rigid_path(&self) -> RigidPath {
+        self.rigid_path
+    }
+
+    /// True when the segment path evaluates `world`'s forces.
+    fn on_segments(&self, world: &World) -> bool {
+        self.rigid_path == RigidPath::Segments && world.rigid.is_some()
     }
 
     /// The numerical failure that stopped stepping, if any (see [`crate::watch`]).
@@ -157,6 +180,9 @@ impl Stepper {
         if let Some(c) = &mut self.clock {
             c.mark();
         }
+        if self.on_segments(world) {
+            self.segments.note_externals(world);
+        }
         rayon::join(
             || {
                 for _ in 0..steps {
@@ -181,6 +207,9 @@ impl Stepper {
 
     /// Advances `world` by one time step.
     pub fn step(&mut self, world: &mut World) {
+        if self.on_segments(world) {
+            self.segments.note_externals(world);
+        }
         self.advance(world, true);
     }
 
@@ -246,68 +275,98 @@ impl Stepper {
         Some(mean)
     }
 
-    /// One velocity Verlet step of rigid staples: the bodies are kicked and drifted, and their
-    /// spheres placed from them before each force evaluation and after the last kick.
+    /// One velocity Verlet step of rigid staples: the bodies are kicked and drifted, and (on
+    /// the sphere path) their spheres placed from them before each force evaluation.
     fn step_rigid(&mut self, world: &mut World) {
+        let segments = self.on_segments(world);
         if !world.forces_current {
             self.compute_forces(world);
-            self.body_loads_step = None;
+            self.body_loads_step = Some(world.step);
         }
         let dt = world.dt;
         if self.body_loads_step != Some(world.step) {
-            self.sum_body_loads(world);
+            // A resumed or new stepper: the stored loads are those of this state's evaluation;
+            // states stored before bodies kept them sum them from the spheres.
+            let bodies = world.rigid.as_ref().expect("rigid world");
+            if bodies.loads.len() != bodies.len() {
+                self.sum_body_loads(world);
+            }
+            self.body_loads_step = Some(world.step);
         }
         let bodies = world.rigid.as_mut().expect("rigid world");
-        bodies.kick(&self.body_loads, 0.5 * dt);
+        bodies.kick(0.5 * dt);
         bodies.drift(dt);
-        bodies.place_spheres_with(
-            &mut world.particles,
-            SphereUpdate::ForForces,
-            &mut self.body_frames,
-        );
+        if !segments {
+            bodies.place_spheres_with(
+                &mut world.particles,
+                SphereUpdate::ForForces,
+                &mut self.body_frames,
+            );
+        }
         world.time += dt;
         world.step += 1;
         self.lap(Phase::Motion);
-        self.compute_forces(world);
-        self.sum_body_loads(world);
+        if segments {
+            self.evaluate_segments(world);
+        } else {
+            self.compute_forces(world);
+        }
+        self.body_loads_step = Some(world.step);
         let bodies = world.rigid.as_mut().expect("rigid world");
-        bodies.kick(&self.body_loads, 0.5 * dt);
+        bodies.kick(0.5 * dt);
         self.spheres_behind = true;
         self.lap(Phase::Motion);
     }
 
-    /// Places rigid staples' spheres fully from their bodies if a step left them behind.
+    /// Places rigid staples' spheres fully from their bodies if a step left them behind (and,
+    /// on the segment path, sums their loads).
     fn sync_rigid_spheres(&mut self, world: &mut World) {
-        if let (true, Some(bodies)) = (self.spheres_behind, world.rigid.as_ref()) {
-            bodies.place_spheres_with(
-                &mut world.particles,
-                SphereUpdate::Full,
-                &mut self.body_frames,
-            );
-            self.lap(Phase::Motion);
+        if self.spheres_behind && world.rigid.is_some() {
+            if self.on_segments(world) {
+                self.gather_rigid_spheres(world);
+            } else {
+                let bodies = world.rigid.as_ref().expect("rigid world");
+                bodies.place_spheres_with(
+                    &mut world.particles,
+                    SphereUpdate::Full,
+                    &mut self.body_frames,
+                );
+                self.lap(Phase::Motion);
+            }
         }
         self.spheres_behind = false;
     }
 
-    /// Sums the sphere loads of the current evaluation into body loads.
-    fn sum_body_loads(&mut self, world: &World) {
-        let bodies = world.rigid.as_ref().expect("rigid world");
-        bodies.loads(
-            &world.staples,
-            &world.particles,
-            &world.force,
-            &world.torque,
-            &mut self.body_loads,
-        );
-        self.body_loads_step = Some(world.step);
+    /// Sums the sphere loads of the current evaluation into the bodies' loads.
+    fn sum_body_loads(&mut self, world: &mut World) {
+        let World {
+            staples,
+            particles,
+            force,
+            torque,
+            rigid,
+            ..
+        } = world;
+        let bodies = rigid.as_mut().expect("rigid world");
+        let mut loads = std::mem::take(&mut bodies.loads);
+        bodies.loads(staples, particles, force, torque, &mut loads);
+        bodies.loads = loads;
         self.lap(Phase::BodyLoads);
     }
 
-    /// Evaluates forces and torques at the world's current state into `world.force/torque`.
+    /// Evaluates forces and torques at the world's current state into `world.force/torque`
+    /// (and, for rigid staples, the bodies' loads).
     ///
     /// This also advances the contact histories by one time step, so call it once per step
     /// ([`Stepper::step`] does); it is public for tests and diagnostics.
     pub fn compute_forces(&mut self, world: &mut World) {
+        if self.on_segments(world) {
+            // The segment path, then the spheres as the sphere path leaves them.
+            self.evaluate_segments(world);
+            self.gather_rigid_spheres(world);
+            self.spheres_behind = false;
+            return;
+        }
         if self.bonds_seen != world.bonds.len()
             || self.bond_first.len() != world.particles.len() + 1
         {
@@ -523,8 +582,7 @@ impl Stepper {
                     return;
                 }
                 let (fw, tw, n) = boundary_forces(
-                    i,
-                    p,
+                    &SphereMotion::of(p, i),
                     boundaries,
                     staple_reach[k],
                     boundary_motion,
@@ -572,5 +630,8 @@ impl Stepper {
         }
         world.forces_current = true;
         self.lap(Phase::Reactions);
+        if world.rigid.is_some() {
+            self.sum_body_loads(world);
+        }
     }
 }

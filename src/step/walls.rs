@@ -48,13 +48,41 @@ pub(super) fn reachable_boundaries(
     mask
 }
 
-/// Contacts of sphere `i` with every active boundary in `reach` (a bit per boundary); updates
+/// What a boundary contact reads of one sphere.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct SphereMotion {
+    /// Centre, m.
+    pub x: Vector3<f64>,
+    /// Velocity, m/s.
+    pub v: Vector3<f64>,
+    /// Angular velocity, rad/s.
+    pub w: Vector3<f64>,
+    /// Radius, m.
+    pub r: f64,
+    /// Mass, kg.
+    pub m: f64,
+}
+
+impl SphereMotion {
+    /// Sphere `i` of `p` as it is placed.
+    #[inline]
+    pub fn of(p: &crate::world::Particles, i: usize) -> Self {
+        SphereMotion {
+            x: p.position[i],
+            v: p.velocity[i],
+            w: p.angular_velocity[i],
+            r: p.radius[i],
+            m: p.mass[i],
+        }
+    }
+}
+
+/// Contacts of `sphere` with every active boundary in `reach` (a bit per boundary); updates
 /// its history slots.
 #[allow(clippy::too_many_arguments)]
 #[inline]
 pub(super) fn boundary_forces(
-    i: usize,
-    p: &crate::world::Particles,
+    sphere: &SphereMotion,
     boundaries: &[crate::boundary::Boundary],
     reach: u64,
     motion: &[(Vector3<f64>, Vector3<f64>)],
@@ -68,7 +96,7 @@ pub(super) fn boundary_forces(
     let mut f = Vector3::zeros();
     let mut tq = Vector3::zeros();
     let mut touched = [false; WALL_SLOTS];
-    let (x, r) = (p.position[i], p.radius[i]);
+    let (x, r) = (sphere.x, sphere.r);
     let mut n_out = 0;
     for (b, wall) in boundaries.iter().enumerate() {
         if !wall.active || (b < 64 && reach & (1 << b) == 0) {
@@ -101,10 +129,10 @@ pub(super) fn boundary_forces(
             None => &mut spare.shear,
         };
         let arm = r - 0.5 * hit.overlap;
-        let v_rel = p.velocity[i] - arm * p.angular_velocity[i].cross(&hit.normal) - velocity;
+        let v_rel = sphere.v - arm * sphere.w.cross(&hit.normal) - velocity;
         let eff = PairEffective {
             radius: r,
-            mass: p.mass[i],
+            mass: sphere.m,
             ..*wall_moduli
         };
         let kin = ContactKinematics {

@@ -9,5 +9,6 @@ mod impact;
 mod lammps;
 mod rest;
 mod rigid;
+mod segments;
 mod skipping;
 mod watch;

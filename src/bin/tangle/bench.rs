@@ -199,6 +199,7 @@ pub fn bench(which: BenchCommand) -> anyhow::Result<()> {
             state,
             skin,
             phases,
+            rigid_path,
         } => {
             if let Some(t) = threads {
                 rayon::ThreadPoolBuilder::new()
@@ -225,7 +226,12 @@ pub fn bench(which: BenchCommand) -> anyhow::Result<()> {
                 world.skin = s;
             }
             println!(
-                "scene {scene:?} ({model:?} staples): {} staples, {} spheres, {} bonds, dt {:.4e} s, skin {:.3e} m, {} threads",
+                "scene {scene:?} ({model:?} staples{}): {} staples, {} spheres, {} bonds, dt {:.4e} s, skin {:.3e} m, {} threads",
+                if model == tangle::rigid::StapleModel::Rigid {
+                    format!(", {rigid_path:?} path")
+                } else {
+                    String::new()
+                },
                 world.staples.len(),
                 world.particles.len(),
                 world.bonds.len(),
@@ -233,7 +239,7 @@ pub fn bench(which: BenchCommand) -> anyhow::Result<()> {
                 world.skin,
                 rayon::current_num_threads()
             );
-            let r = time_steps(&mut world, warmup, steps, phases);
+            let r = time_steps(&mut world, warmup, steps, phases, rigid_path);
             println!(
                 "{} steps in {:.3} s ({:.1} steps/s, {} neighbour rebuilds)",
                 r.steps,
@@ -246,6 +252,16 @@ pub fn bench(which: BenchCommand) -> anyhow::Result<()> {
                 "wall time per simulated second: {per_simulated_second:.4e} s ({:.4e} s per 20 Hz vibration cycle)",
                 per_simulated_second / 20.0
             );
+            println!(
+                "sphere pairs listed at the end: {} ({} with contact history)",
+                r.listed_pairs.0, r.listed_pairs.1
+            );
+            if r.segment_lists != (0, 0) {
+                println!(
+                    "segment pairs listed at the end: {}, segment-list builds: {}",
+                    r.segment_lists.0, r.segment_lists.1
+                );
+            }
             if let Some(c) = &r.phases {
                 println!(
                     "phases ({:.3} s of {:.3} s): {}",
@@ -255,6 +271,9 @@ pub fn bench(which: BenchCommand) -> anyhow::Result<()> {
                 );
             }
             println!("sphere-steps/s: {:.4e}", r.sphere_steps_per_second());
+            if scene == BenchScene::Vibration {
+                println!("wall s per cycle: {:.3}", per_simulated_second / 20.0);
+            }
         }
     }
     Ok(())

@@ -287,6 +287,11 @@ pub enum BenchCommand {
         /// pairs, gather, reactions, body loads, watch); the clock itself costs a little.
         #[arg(long)]
         phases: bool,
+        /// How rigid staples' forces are evaluated: `segments` (the default: a segment broad
+        /// phase, loads summed from the contacts) or `spheres` (every sphere placed and
+        /// gathered each step, the reference it is timed against).
+        #[arg(long, value_enum, default_value_t = tangle::step::RigidPath::Segments)]
+        rigid_path: tangle::step::RigidPath,
     },
 }
 
