@@ -140,6 +140,8 @@ pub struct StudyConfig {
     pub spec: PipelineSpec,
     /// Staple model of each stage.
     pub models: StageModels,
+    /// How rigid stages evaluate their forces.
+    pub rigid_path: crate::step::RigidPath,
 }
 
 /// Header of [`csv_row`]'s table after its first column (the configuration's label).
@@ -192,6 +194,7 @@ pub fn run_study(
     for c in configs {
         let mut results = Vec::with_capacity(seeds.len());
         for &seed in seeds {
+            crate::step::set_default_rigid_path(c.rigid_path);
             let r = run_chain(&c.spec, theta_deg, seed, cycles, c.models)
                 .map_err(|e| e.context(format!("{} seed {seed}", c.label)))?;
             done(c, &r);
@@ -199,6 +202,7 @@ pub fn run_study(
         }
         all.push(results);
     }
+    crate::step::set_default_rigid_path(crate::step::RigidPath::default());
     Ok(all)
 }
 

@@ -1,10 +1,10 @@
 //! Rigid staples: each staple one rigid body made of its spheres (issue 7).
 //!
-//! A rigid staple keeps its spheres in [`crate::world::Particles`], placed from the body after
-//! every drift, so contacts, walls, rods, the watch, checkpoints and analysis see spheres exactly
-//! as for flexible staples. (Within [`crate::Stepper::run`] only what the forces read is placed
-//! each step; velocities after the last kick and orientations are placed when the run ends or
-//! the watch looks.) What goes is the bond network and its stiffness: the time step is set
+//! A rigid staple keeps its spheres in [`crate::world::Particles`], placed from the body, so
+//! contacts, walls, rods, the watch, checkpoints and analysis see spheres exactly as for
+//! flexible staples. (Within [`crate::Stepper::run`] the segment contact path places only the
+//! spheres its contact list names, see [`segments`]; every sphere is placed, with its load,
+//! when the run ends or the watch looks.) What goes is the bond network and its stiffness: the time step is set
 //! by the contacts alone ([`crate::timestep::TimeStepLimits::contact`]), about 4.7× the flexible
 //! one for the paper's staple.
 //!

@@ -78,12 +78,13 @@ impl SegmentTable {
                 };
                 t.along_first.push(t.along.len() as u32);
                 let (mut off, mut largest) = (0.0f64, 0.0f64);
-                for i in ends[0]..=ends[1] {
-                    let w = bodies.offset[i] - a;
+                let along = ends[0]..=ends[1];
+                for (o, &r) in bodies.offset[along.clone()].iter().zip(&radius[along]) {
+                    let w = o - a;
                     let s = w.dot(&u).clamp(0.0, length);
                     t.along.push(s);
                     off = off.max((w - s * u).norm());
-                    largest = largest.max(radius[i]);
+                    largest = largest.max(r);
                 }
                 t.body.push(k as u32);
                 t.ends.push([ends[0] as u32, ends[1] as u32]);

@@ -26,6 +26,21 @@ pub(super) fn bounding_sphere(
     (centre, reach)
 }
 
+/// Each boundary's displacement and velocity at time `t` (s) into `out`: once per evaluation,
+/// not once per sphere (a sinusoid's sine was 12 % of a vibrating step).
+pub(super) fn motions_at(
+    boundaries: &[crate::boundary::Boundary],
+    t: f64,
+    out: &mut Vec<(Vector3<f64>, Vector3<f64>)>,
+) {
+    out.clear();
+    out.extend(
+        boundaries
+            .iter()
+            .map(|b| (b.motion.offset(t), b.velocity(t))),
+    );
+}
+
 /// Bit b set when boundary b is active and overlaps the sphere (`centre`, `reach`): no sphere
 /// inside it can touch a boundary whose bit is clear. A negative `reach` (no spheres) reaches
 /// nothing.

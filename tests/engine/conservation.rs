@@ -29,7 +29,12 @@ pub fn box_scene(m: tangle::Model, staples: usize, seed: u64) -> World {
             },
         );
     }
-    let half = 12e-3;
+    box_walls(&mut w, 12e-3);
+    w
+}
+
+/// A floor at z = 0 and four side walls at ±`half` (m) in x and y.
+pub fn box_walls(w: &mut World, half: f64) {
     for (name, p, n) in [
         ("bottom", Vector3::zeros(), Vector3::z()),
         ("x_min", Vector3::new(-half, 0.0, 0.0), Vector3::x()),
@@ -43,7 +48,6 @@ pub fn box_scene(m: tangle::Model, staples: usize, seed: u64) -> World {
             Motion::Fixed,
         ));
     }
-    w
 }
 
 /// Small deterministic generator for test scenes (uniform in [-1, 1)).

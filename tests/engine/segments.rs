@@ -3,9 +3,9 @@
 //! beds of θ = 20° and 90° staples settled, vibrating and pierced by a rod.
 
 use crate::common::*;
-use crate::conservation::Lcg;
+use crate::conservation::{Lcg, box_walls};
 use nalgebra::{UnitQuaternion, Vector3};
-use tangle::boundary::{Boundary, Cylinder, Motion, Plane, Shape};
+use tangle::boundary::{Boundary, Cylinder, Motion, Shape};
 use tangle::rigid::StapleModel;
 use tangle::step::RigidPath;
 use tangle::{Placement, Stepper, World};
@@ -31,20 +31,7 @@ fn bed(theta: f64, staples: usize, seed: u64, rod: bool) -> World {
             },
         );
     }
-    let half = 7.5e-3;
-    for (name, p, n) in [
-        ("bottom", Vector3::zeros(), Vector3::z()),
-        ("x_min", Vector3::new(-half, 0.0, 0.0), Vector3::x()),
-        ("x_max", Vector3::new(half, 0.0, 0.0), -Vector3::x()),
-        ("y_min", Vector3::new(0.0, -half, 0.0), Vector3::y()),
-        ("y_max", Vector3::new(0.0, half, 0.0), -Vector3::y()),
-    ] {
-        w.add_boundary(Boundary::new(
-            name,
-            Shape::Plane(Plane::new(p, n)),
-            Motion::Fixed,
-        ));
-    }
+    box_walls(&mut w, 7.5e-3);
     if rod {
         w.add_boundary(Boundary::new(
             "rod",
@@ -230,5 +217,42 @@ fn stored_state_paths_agree() {
         Stepper::new(&w).run(&mut w, 2000);
         let (p, wl) = paths_agree(&w, path);
         println!("{path} vibrating 2000 steps: {p} touching pairs, {wl} wall contacts");
+    }
+}
+
+#[test]
+fn segment_path_is_bit_identical_for_1_2_and_3_threads() {
+    // Enough bodies and pairs that every pass of the segment path splits into several tasks.
+    // A settled bed whose container starts to vibrate: contacts open and close.
+    let mut start = bed(20.0, 40, 17, false);
+    shake(&mut start);
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut w = start.clone();
+            let mut s = Stepper::new(&w);
+            s.run(&mut w, 500);
+            w
+        })
+    };
+    let one = run(1);
+    let n = touching(&one).len();
+    assert!(n > 40, "too few contacts to test: {n}");
+    for threads in [2, 3] {
+        let other = run(threads);
+        assert_eq!(
+            one.particles, other.particles,
+            "{threads} threads: spheres differ"
+        );
+        assert_eq!(one.rigid, other.rigid, "{threads} threads: bodies differ");
+        assert_eq!(
+            one.contacts, other.contacts,
+            "{threads} threads: contacts differ"
+        );
+        assert_eq!(one.wall_contacts, other.wall_contacts);
+        assert!(one.force == other.force && one.boundary_force == other.boundary_force);
     }
 }

@@ -64,6 +64,15 @@ pub fn bench(which: BenchCommand) -> anyhow::Result<()> {
             }
         }
         BenchCommand::Accuracy {
+            knob: Knob::RigidPath,
+            ..
+        } => {
+            return Err(BadInput(
+                "--knob rigid-path is a seed-study knob (the paths agree to round-off on every step): use `tangle bench seeds --knob rigid-path`".into(),
+            )
+            .into());
+        }
+        BenchCommand::Accuracy {
             reference,
             out,
             knob: knob @ (Knob::Stiffness | Knob::Spacing),
@@ -151,6 +160,7 @@ pub fn bench(which: BenchCommand) -> anyhow::Result<()> {
                     label: label(&models),
                     spec: spec.clone(),
                     models,
+                    rigid_path: tangle::step::RigidPath::default(),
                 })
                 .collect();
             let mut csv = format!("models,{CSV_COLUMNS}");
@@ -318,6 +328,7 @@ fn seed_study(knob: Knob, values: &[f64], study: &StudyArgs) -> anyhow::Result<(
     let (name, flag, defaults): (&str, &str, &[f64]) = match knob {
         Knob::TimeStep => ("time_step", "time-step", &[0.125, 0.25, 0.5]),
         Knob::RigidTimeStep => ("rigid_time_step", "rigid-time-step", &[0.25, 0.5, 1.0]),
+        Knob::RigidPath => ("rigid_path", "rigid-path", &[0.0, 1.0]),
         Knob::Stiffness => ("stiffness", "stiffness", &[1e8, 3e7, 1e7]),
         Knob::Spacing => ("spacing", "spacing", &[0.375e-3, 0.45e-3, 0.55e-3]),
     };
@@ -327,7 +338,26 @@ fn seed_study(knob: Knob, values: &[f64], study: &StudyArgs) -> anyhow::Result<(
             BadInput("--values needs a reference and at least one other value".into()).into(),
         );
     }
-    let shown: Vec<String> = values.iter().map(|&v| short_number(v)).collect();
+    let path_of = |v: f64| {
+        if v == 0.0 {
+            tangle::step::RigidPath::Spheres
+        } else {
+            tangle::step::RigidPath::Segments
+        }
+    };
+    if knob == Knob::RigidPath && values.iter().any(|&v| v != 0.0 && v != 1.0) {
+        return Err(BadInput(
+            "--knob rigid-path takes --values 0 (the sphere path) and 1 (the segment path)".into(),
+        )
+        .into());
+    }
+    let shown: Vec<String> = values
+        .iter()
+        .map(|&v| match knob {
+            Knob::RigidPath => format!("{:?}", path_of(v)).to_lowercase(),
+            _ => short_number(v),
+        })
+        .collect();
     let configs: Vec<StudyConfig> = values
         .iter()
         .zip(&shown)
@@ -336,6 +366,7 @@ fn seed_study(knob: Knob, values: &[f64], study: &StudyArgs) -> anyhow::Result<(
             match knob {
                 Knob::TimeStep => spec.model.time_step_fraction = v,
                 Knob::RigidTimeStep => spec.model.rigid_time_step_fraction = Some(v),
+                Knob::RigidPath => {}
                 Knob::Stiffness => spec.model.stiffness_ratio = v,
                 Knob::Spacing => spec.pluviation.staple.spacing = v,
             }
@@ -348,6 +379,10 @@ fn seed_study(knob: Knob, values: &[f64], study: &StudyArgs) -> anyhow::Result<(
                 label: format!("{name}={shown}"),
                 spec,
                 models,
+                rigid_path: match knob {
+                    Knob::RigidPath => path_of(v),
+                    _ => tangle::step::RigidPath::default(),
+                },
             }
         })
         .collect();

@@ -323,6 +323,8 @@ pub enum Knob {
     TimeStep,
     /// Fraction of the rigid staples' (contact-only) critical time step alone.
     RigidTimeStep,
+    /// How rigid stages evaluate forces: 0 the sphere path (the reference), 1 the segment path.
+    RigidPath,
     /// Stiffness scaling E·l²/(m·g).
     Stiffness,
     /// Sphere spacing along the wire.
