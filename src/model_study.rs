@@ -190,6 +190,14 @@ pub fn run_study(
     cycles: u64,
     mut done: impl FnMut(&StudyConfig, &ChainResult),
 ) -> anyhow::Result<Vec<Vec<ChainResult>>> {
+    /// Puts the default rigid path back however the study ends.
+    struct Restore;
+    impl Drop for Restore {
+        fn drop(&mut self) {
+            crate::step::set_default_rigid_path(crate::step::RigidPath::default());
+        }
+    }
+    let _restore = Restore;
     let mut all = Vec::with_capacity(configs.len());
     for c in configs {
         let mut results = Vec::with_capacity(seeds.len());
@@ -202,7 +210,6 @@ pub fn run_study(
         }
         all.push(results);
     }
-    crate::step::set_default_rigid_path(crate::step::RigidPath::default());
     Ok(all)
 }
 

@@ -170,6 +170,9 @@ pub fn near_interval(
     b1: &Vector3<f64>,
     c: f64,
 ) -> Option<(f64, f64)> {
+    // Round-off of the roots and of the points themselves: a millionth of a sphere's size is
+    // far below any skin.
+    let c = c + 1e-9 + 1e-9 * c;
     if *u == Vector3::zeros() {
         // A point: all of it or nothing.
         let inside = segment_distance2(a0, a0, b0, b1) <= c * c;
@@ -200,9 +203,7 @@ pub fn near_interval(
         // Parallel lines, farther apart than c.
         return None;
     }
-    // Round-off of the roots: a millionth of a sphere's size is far below any skin.
-    let eps = 1e-9 + 1e-9 * c;
-    (lo - eps <= hi + eps).then_some((lo - eps, hi + eps))
+    (lo <= hi).then_some((lo, hi))
 }
 
 #[cfg(test)]

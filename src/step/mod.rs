@@ -287,11 +287,12 @@ impl Stepper {
             self.body_loads_step = Some(world.step);
         }
         let dt = world.dt;
-        if self.body_loads_step != Some(world.step) {
+        let bodies = world.rigid.as_ref().expect("rigid world");
+        let stored = bodies.loads.len() == bodies.len();
+        if self.body_loads_step != Some(world.step) || !stored {
             // A resumed or new stepper: the stored loads are those of this state's evaluation;
             // states stored before bodies kept them sum them from the spheres.
-            let bodies = world.rigid.as_ref().expect("rigid world");
-            if bodies.loads.len() != bodies.len() {
+            if !stored {
                 self.sum_body_loads(world);
             }
             self.body_loads_step = Some(world.step);

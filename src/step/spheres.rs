@@ -64,11 +64,14 @@ impl Stepper {
     pub fn compute_forces(&mut self, world: &mut World) {
         if self.on_segments(world) {
             // The segment path, then the spheres as the sphere path leaves them.
+            self.segments.note_externals(world);
             self.evaluate_segments(world);
             self.gather_rigid_spheres(world);
             self.spheres_behind = false;
             return;
         }
+        // Steps here move spheres (and may rebuild the list) under any segment lists.
+        self.segments.invalidate();
         if self.bonds_seen != world.bonds.len()
             || self.bond_first.len() != world.particles.len() + 1
         {

@@ -256,3 +256,50 @@ fn segment_path_is_bit_identical_for_1_2_and_3_threads() {
         assert!(one.force == other.force && one.boundary_force == other.boundary_force);
     }
 }
+
+#[test]
+fn every_sphere_list_the_segment_path_builds_is_the_sphere_paths() {
+    // At each rebuild of a stepper that keeps going (lists rebuilt when its own tests say so,
+    // the segment list reused or not), the sphere-pair list is exactly what the sphere path's
+    // cell list finds at the same positions: every pair within r_i + r_j + skin.
+    let mut w = bed(20.0, 40, 23, false);
+    shake(&mut w);
+    // One staple thrown across the bed: it outruns the segment list's margin while the rest
+    // still rebuild the sphere list from it.
+    let b = w.rigid.as_mut().unwrap();
+    let top = (0..b.len())
+        .max_by(|&x, &y| b.position[x].z.total_cmp(&b.position[y].z))
+        .unwrap();
+    b.velocity[top] = Vector3::new(-3.0, 1.0, -0.5);
+    let mut s = Stepper::new(&w);
+    let (mut checked, mut reused) = (0, 0);
+    for _ in 0..3_000 {
+        let (lists, segments) = (s.neighbors.rebuilds, s.segments.segment_builds);
+        s.step(&mut w);
+        if s.neighbors.rebuilds == lists {
+            continue;
+        }
+        let mut c = w.clone();
+        tangle::neighbor::NeighborList::default().rebuild(
+            &c.particles,
+            c.skin,
+            &mut c.contacts,
+            c.rigid.as_ref(),
+        );
+        assert_eq!(
+            c.contacts.first, w.contacts.first,
+            "rebuild {checked}: rows differ"
+        );
+        assert_eq!(
+            c.contacts.partner, w.contacts.partner,
+            "rebuild {checked}: pairs differ"
+        );
+        checked += 1;
+        reused += (s.segments.segment_builds == segments) as usize;
+    }
+    println!("{checked} sphere-list rebuilds checked, {reused} from a reused segment list");
+    assert!(
+        checked > 20 && reused > 10,
+        "{checked} rebuilds, {reused} reused"
+    );
+}

@@ -31,6 +31,7 @@ impl Stepper {
             seg.build_segment_pairs(skin + margin);
             body_references(bodies, &mut seg.reference);
             seg.built = true;
+            seg.built_skin = skin;
             seg.segment_builds += 1;
             seg.since_segments.clear();
             seg.since_segments.resize(bodies.len(), 0.0);
@@ -60,7 +61,10 @@ impl Stepper {
                             let c = table.radius[a] + table.radius[b] + skin;
                             let [a0, a1] = table.ends[a].map(|i| centres[i as usize]);
                             let [b0, b1] = table.ends[b].map(|i| centres[i as usize]);
-                            if segment_distance2(&a0, &a1, &b0, &b1) >= c * c {
+                            // The tolerance of near_interval's roots, against round-off at
+                            // a bound that is tight for on-axis spheres.
+                            let reach = c + 1e-9 + 1e-9 * c;
+                            if segment_distance2(&a0, &a1, &b0, &b1) >= reach * reach {
                                 continue;
                             }
                             candidates(table, centres, a, b, c, &mut along_a);
@@ -125,6 +129,18 @@ impl Stepper {
                 .zip(partner)
                 .map(|(&i, &j)| [active_of[i as usize], active_of[j as usize]]),
         );
+        let radius = &p.radius;
+        seg.pair_reach2.clear();
+        seg.pair_reach2
+            .extend(first_of.iter().zip(partner).map(|(&i, &j)| {
+                let reach = radius[i as usize] + radius[j as usize];
+                reach * reach
+            }));
+        // The pass clears the history of a pair that stops touching; after a rebuild the
+        // pairs that may hold some are those whose history was carried.
+        self.pair_touching.clear();
+        self.pair_touching
+            .extend(world.contacts.shear.iter().map(|s| *s != Vector3::zeros()));
     }
 }
 

@@ -48,7 +48,8 @@ impl Stepper {
                 bodies.position[k] + frames[k].0 * offset[i as usize]
             })
             .collect_into_vec(&mut seg.active_centre);
-        let (centre, pair_active) = (&seg.active_centre, &seg.pair_active);
+        let (centre, pair_active, reach2) =
+            (&seg.active_centre, &seg.pair_active, &seg.pair_reach2);
         contacts
             .partner
             .par_iter()
@@ -59,20 +60,19 @@ impl Stepper {
             .enumerate()
             .with_min_len(MIN_LEN)
             .for_each(|(k, ((((&j, shear), out), touching), body_torque))| {
-                let i = pair_first[k] as usize;
-                let j = j as usize;
                 let [ai, aj] = pair_active[k];
                 let d = centre[ai as usize] - centre[aj as usize];
-                let (ri, rj) = (p.radius[i], p.radius[j]);
-                let reach = ri + rj;
                 let dist2 = d.norm_squared();
-                if dist2 >= reach * reach {
-                    if *shear != Vector3::zeros() {
+                if dist2 >= reach2[k] {
+                    // Only a pair that touched at the last evaluation can hold history.
+                    if *touching {
                         *shear = Vector3::zeros();
+                        *touching = false;
                     }
-                    *touching = false;
                     return;
                 }
+                let i = pair_first[k] as usize;
+                let j = j as usize;
                 let (bi, bj) = (staple[i] as usize, staple[j] as usize);
                 let (fi, fj) = (&frames[bi], &frames[bj]);
                 let arm_i = fi.0 * offset[i];
@@ -227,7 +227,11 @@ impl Stepper {
                     let [a, b] = table.ends[s].map(|e| x_k + rot * offsets[e as usize]);
                     let length = (b - a).norm();
                     for (w, wall) in boundaries.iter().enumerate() {
-                        if w >= 64 || reach[s] & (1 << w) == 0 {
+                        if w >= 64 {
+                            only_planes = false;
+                            break;
+                        }
+                        if reach[s] & (1 << w) == 0 {
                             continue;
                         }
                         match (
@@ -327,8 +331,10 @@ impl Stepper {
             force,
             torque,
             drag,
+            rigid,
             ..
         } = world;
+        let bodies = rigid.as_ref().expect("rigid world");
         let drag = *drag;
         let gravity = model.gravity;
         let (pair_out, pair_touching, incoming_first, incoming_pair) = (
@@ -340,14 +346,26 @@ impl Stepper {
         let first = &contacts.first;
         let walls = &self.segments.walls;
         let none = WallRecord::default();
+        // Drag acted on the velocities of the evaluation, not on those after the last kick
+        // (with no drag its term is zero either way).
+        let eval = &self.segments.eval_motion;
+        let (frames, offset) = (&self.body_frames, &bodies.offset);
+        let at_evaluation = drag != 0.0 && eval.len() == bodies.len();
         force
             .par_iter_mut()
             .zip(torque.par_iter_mut())
             .enumerate()
             .with_min_len(MIN_LEN)
             .for_each(|(i, (f_out, t_out))| {
-                let mut f = p.mass[i] * (gravity - drag * p.velocity[i]) + p.external_force[i];
-                let mut tq = p.external_torque[i] - (drag * p.inertia[i]) * p.angular_velocity[i];
+                let (v, w) = if at_evaluation {
+                    let k = p.staple[i] as usize;
+                    let arm = frames[k].0 * offset[i];
+                    (eval[k].0 + eval[k].1.cross(&arm), eval[k].1)
+                } else {
+                    (p.velocity[i], p.angular_velocity[i])
+                };
+                let mut f = p.mass[i] * (gravity - drag * v) + p.external_force[i];
+                let mut tq = p.external_torque[i] - (drag * p.inertia[i]) * w;
                 for k in first[i] as usize..first[i + 1] as usize {
                     if pair_touching[k] {
                         f += pair_out[k].force_i;

@@ -120,12 +120,19 @@ pub struct SegmentPath {
     active_of: Vec<u32>,
     /// Per listed pair: its two spheres' places in `active`.
     pair_active: Vec<[u32; 2]>,
+    /// Per listed pair: the square of its radii's sum, m² (below it the spheres touch).
+    pair_reach2: Vec<f64>,
     /// Centres of the `active` spheres this step, m.
     active_centre: Vec<Vector3<f64>>,
     /// Per listed pair: the torques about the two bodies' centres of mass, N·m.
     body_torque: Vec<[Vector3<f64>; 2]>,
     /// Per body: whether any of its spheres carries an external load.
     external: Vec<bool>,
+    /// Per body: velocity and angular velocity at the last evaluation (kept only under drag,
+    /// whose sphere terms [`Stepper::gather_rigid_spheres`] sums at those velocities).
+    eval_motion: Vec<(Vector3<f64>, Vector3<f64>)>,
+    /// The skin the lists were built with, m.
+    built_skin: f64,
     /// Body loads of the evaluation (swapped into the bodies).
     loads: Vec<(Vector3<f64>, Vector3<f64>)>,
     /// Segment-list builds so far.
@@ -149,9 +156,16 @@ impl SegmentPath {
     /// listed body pair against the skin, and the two largest moves since the segment build
     /// against skin + margin, each move bounded as in [`crate::neighbor`]; a few fast
     /// staples far from the others no longer rebuild the list for everyone.
+    ///
+    /// A sphere list rebuilt from the segment list holds every pair within its cutoff only
+    /// while the two largest moves since the segment build add up to at most the margin, so
+    /// past that a rebuild of the sphere list rebuilds the segment list first.
     fn stale(&mut self, bodies: &crate::rigid::RigidBodies, skin: f64) -> Option<bool> {
-        if !self.built || !self.list_built || self.list_reference.len() != bodies.len() {
-            return Some(!self.built || self.reference.len() != bodies.len());
+        if !self.built || self.built_skin != skin || self.reference.len() != bodies.len() {
+            return Some(true);
+        }
+        if !self.list_built || self.list_reference.len() != bodies.len() {
+            return Some(true);
         }
         body_moves(&self.list_reference, bodies, &mut self.moves);
         let (moves, since) = (&self.moves, &self.since_segments);
@@ -161,7 +175,8 @@ impl SegmentPath {
             .with_min_len(64)
             .map(|k| (since[k] + moves[k], 0.0))
             .reduce(|| (0.0, 0.0), top_two);
-        if first + second + 1e-12 > skin + margin_of(skin) {
+        let since_build = first + second + 1e-12;
+        if since_build > skin + margin_of(skin) {
             return Some(true);
         }
         let worst = self
@@ -170,7 +185,18 @@ impl SegmentPath {
             .with_min_len(1024)
             .map(|&[a, b]| moves[a as usize] + moves[b as usize])
             .reduce(|| 0.0, f64::max);
-        (worst + 1e-12 > skin).then_some(false)
+        (worst + 1e-12 > skin).then_some(since_build > margin_of(skin))
+    }
+
+    /// Forgets the table, both lists and the boundary bookkeeping: the world changed under
+    /// the stepper (steps on the sphere path, new bodies).
+    pub(super) fn invalidate(&mut self) {
+        self.table_for = (usize::MAX, usize::MAX);
+        self.built = false;
+        self.list_built = false;
+        self.reach.clear();
+        self.reach_before.clear();
+        self.walls.clear();
     }
 
     /// Segment pairs in the list.
@@ -211,18 +237,20 @@ impl Stepper {
         let n = world.particles.len();
         let seg = &mut self.segments;
         if seg.table_for != (bodies.len(), n) {
+            seg.invalidate();
             seg.table = SegmentTable::new(bodies, &world.staples, &world.particles.radius);
             seg.table_for = (bodies.len(), n);
-            seg.built = false;
-            seg.list_built = false;
-            seg.reach_before.clear();
-            seg.reach.clear();
-            seg.walls.clear();
         }
         if seg.external.len() != bodies.len() {
             seg.note_externals(world);
         }
         bodies.frames(&mut self.body_frames);
+        seg.eval_motion.clear();
+        if world.drag != 0.0 {
+            let frames = &self.body_frames;
+            seg.eval_motion
+                .extend((0..bodies.len()).map(|k| (bodies.velocity[k], frames[k].1)));
+        }
         if let Some(segments_stale) = seg.stale(bodies, world.skin) {
             self.rebuild_segment_lists(world, segments_stale);
         }
