@@ -117,6 +117,15 @@ fn paths_agree(w: &World, what: &str) -> (usize, usize) {
             "{what}: reactions differ"
         );
     }
+    // One step under drag from the same state: the spheres' loads (drag at the evaluation's
+    // velocities) are again the same bits, though the bodies' kicks differ at round-off.
+    let (mut a, mut b) = (w.clone(), w.clone());
+    a.drag = 5.0;
+    b.drag = 5.0;
+    Stepper::with_rigid_path(&a, RigidPath::Spheres).step(&mut a);
+    Stepper::with_rigid_path(&b, RigidPath::Segments).step(&mut b);
+    assert_eq!(a.particles.position, b.particles.position, "{what}: drifts differ");
+    assert!(a.force == b.force && a.torque == b.torque, "{what}: loads under drag differ");
     let touching = a
         .contacts
         .partner

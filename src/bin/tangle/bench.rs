@@ -399,7 +399,11 @@ fn seed_study(knob: Knob, values: &[f64], study: &StudyArgs) -> anyhow::Result<(
         "# {name} over seeds\n\n`tangle bench seeds --knob {flag} --values {} --pipeline {} --theta {theta} --seeds {} --cycles {cycles}`: \
          staple models of pluviation-vibration-pull {}, {} seeds per value; mean ± 95 % confidence half-width over seeds \
          (Student's t; differences from {} by Welch).\n\n{}",
-        shown.join(","),
+        values
+            .iter()
+            .map(|&v| short_number(v))
+            .collect::<Vec<_>>()
+            .join(","),
         pipeline.display(),
         join_seeds(seeds),
         tangle::model_study::label(&configs[0].models),
