@@ -94,7 +94,14 @@ pub fn preflight(chains: &[Chain]) -> Preflight {
 /// Renames a damaged file to `<file>.corrupt` (kept for inspection, out of a rerun's way);
 /// returns the text that says so, or why it could not be moved.
 pub fn set_aside(path: &Path) -> Result<String, String> {
-    let aside = path.with_extension("h5.corrupt");
+    // A file set aside before keeps its name: the next free `.h5.corrupt`, `.h5.corrupt.2`, …
+    let aside = (1..)
+        .map(|k| match k {
+            1 => path.with_extension("h5.corrupt"),
+            k => path.with_extension(format!("h5.corrupt.{k}")),
+        })
+        .find(|p| std::fs::symlink_metadata(p).is_err())
+        .expect("some name is free");
     match std::fs::rename(path, &aside) {
         Ok(()) => Ok(format!("set aside as {}", aside.display())),
         Err(e) => Err(format!(
@@ -151,5 +158,26 @@ pub fn read_checkpoint(ck: &Path, hash: &str, say: &mut dyn FnMut(&str)) -> Opti
 pub fn remove_checkpoints(ck: &Path) {
     for p in checkpoints(ck) {
         let _ = std::fs::remove_file(p);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn setting_aside_twice_keeps_both_files() {
+        let dir = std::env::temp_dir().join(format!("tangle-set-aside-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let state = dir.join("vibration_N000010.h5");
+        for content in ["first", "second"] {
+            std::fs::write(&state, content).unwrap();
+            set_aside(&state).unwrap();
+        }
+        let read = |name: &str| std::fs::read_to_string(dir.join(name)).unwrap();
+        assert_eq!(read("vibration_N000010.h5.corrupt"), "first");
+        assert_eq!(read("vibration_N000010.h5.corrupt.2"), "second");
+        assert!(!state.exists());
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }
