@@ -232,7 +232,7 @@ impl NeighborList {
         bodies: Option<&RigidBodies>,
     ) {
         let n = p.len();
-        if !self.begin(&p.position, store, bodies) {
+        if !self.begin(n, Some(&p.position), store, bodies) {
             return;
         }
         self.bin(p, skin);
@@ -290,19 +290,19 @@ impl NeighborList {
         self.install(n, chunks, store);
     }
 
-    /// The rebuild of the segment contact path ([`crate::step`]): `list` fills, from the
-    /// sphere centres `positions`, the per-sphere counts (`counts`, one per sphere) and the
-    /// partner buffers laid end to end in sphere order (each sphere's partners ascending), and
-    /// returns how many buffers it used; history is carried as by [`NeighborList::rebuild`].
+    /// The rebuild of the segment contact path ([`crate::step`]) for `n` spheres: `list` fills
+    /// the per-sphere counts (`counts`, one per sphere) and the partner buffers laid end to end
+    /// in sphere order (each sphere's partners ascending), and returns how many buffers it
+    /// used; history is carried as by [`NeighborList::rebuild`]. The segment path tests its
+    /// lists itself, so this list keeps no reference to test from (a later
+    /// [`NeighborList::needs_rebuild`] says rebuild).
     pub(crate) fn rebuild_listed(
         &mut self,
-        positions: &[Vector3<f64>],
+        n: usize,
         store: &mut ContactStore,
-        bodies: &RigidBodies,
         list: impl FnOnce(&mut Vec<Vec<u32>>, &mut [u32]) -> usize,
     ) {
-        let n = positions.len();
-        if !self.begin(positions, store, Some(bodies)) {
+        if !self.begin(n, None, store, None) {
             return;
         }
         self.counts.clear();
@@ -311,19 +311,20 @@ impl NeighborList {
         self.install(n, chunks, store);
     }
 
-    /// Starts a rebuild: the reference positions and bodies, the old lists kept aside for
-    /// their history. False (and an empty list) when there are no spheres.
+    /// Starts a rebuild of `n` spheres: the reference positions and bodies of the next rebuild
+    /// test (none: the list is not to be tested), the old lists kept aside for their history.
+    /// False (and an empty list) when there are no spheres.
     fn begin(
         &mut self,
-        positions: &[Vector3<f64>],
+        n: usize,
+        positions: Option<&[Vector3<f64>]>,
         store: &mut ContactStore,
         bodies: Option<&RigidBodies>,
     ) -> bool {
-        let n = positions.len();
         self.rebuilds += 1;
-        self.built = true;
+        self.built = positions.is_some();
         self.reference.clear();
-        self.reference.extend_from_slice(positions);
+        self.reference.extend_from_slice(positions.unwrap_or(&[]));
         self.body_reference.clear();
         if let Some(b) = bodies {
             body_references(b, &mut self.body_reference);

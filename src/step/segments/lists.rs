@@ -103,7 +103,7 @@ impl Stepper {
             per_body.len()
         };
         self.neighbors
-            .rebuild_listed(centres, &mut world.contacts, bodies, list);
+            .rebuild_listed(centres.len(), &mut world.contacts, list);
         self.segments.centres = placed;
         // The spheres the list names, each once, in ascending order.
         let seg = &mut self.segments;
