@@ -162,8 +162,8 @@ impl Grid {
 impl NeighborList {
     /// True when the list must be rebuilt before forces are computed.
     ///
-    /// With `bodies` (rigid staples) the test runs per body instead of per sphere, see
-    /// [`NeighborList::bodies_moved_past`].
+    /// With `bodies` (rigid staples) the test runs per body instead of per sphere, from
+    /// four backbone vertices each (see `largest_body_moves`).
     pub fn needs_rebuild(
         &mut self,
         positions: &[Vector3<f64>],

@@ -4,11 +4,11 @@
 //! forces at the new positions; v += F/m·dt/2, ω += τ/I·dt/2. The orientation update is exact for
 //! a constant world-frame ω (spheres have isotropic inertia, so ω̇ = τ/I has no gyroscopic term).
 //!
-//! Forces take one of two paths. The sphere path ([`spheres`]) runs three parallel passes that
+//! Forces take one of two paths. The sphere path (`spheres.rs`) runs three parallel passes that
 //! each write their own outputs: bonds → one record per bond, sphere pairs → one record per
 //! listed pair, then one gather per sphere that sums gravity, external load, its bonds, its pairs
 //! (as first sphere, then as second, each ascending) and its boundaries in that fixed order.
-//! Rigid staples take the segment path ([`segments`]) unless told otherwise: the same pair
+//! Rigid staples take the segment path (`segments/`) unless told otherwise: the same pair
 //! records, summed per body. Sums never depend on the thread count.
 
 use crate::bond::BondForce;

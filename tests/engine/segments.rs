@@ -124,8 +124,14 @@ fn paths_agree(w: &World, what: &str) -> (usize, usize) {
     b.drag = 5.0;
     Stepper::with_rigid_path(&a, RigidPath::Spheres).step(&mut a);
     Stepper::with_rigid_path(&b, RigidPath::Segments).step(&mut b);
-    assert_eq!(a.particles.position, b.particles.position, "{what}: drifts differ");
-    assert!(a.force == b.force && a.torque == b.torque, "{what}: loads under drag differ");
+    assert_eq!(
+        a.particles.position, b.particles.position,
+        "{what}: drifts differ"
+    );
+    assert!(
+        a.force == b.force && a.torque == b.torque,
+        "{what}: loads under drag differ"
+    );
     let touching = a
         .contacts
         .partner

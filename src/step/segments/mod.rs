@@ -4,12 +4,13 @@
 //! list and sums each sphere's loads before summing them per body. Here the bodies stay the
 //! state: a broad phase over the staples' straight segments ([`SegmentTable`]) lists the
 //! segment pairs within reach (rebuilt only when the bodies have moved past a wide margin),
-//! the sphere pairs are listed from those segment pairs alone ([`near_interval`] picks the
-//! spheres along each segment that can take part), each listed pair places its two spheres
-//! from their bodies as it is evaluated, boundaries are tried only by the spheres of segments
-//! that reach them, and each body's load is summed straight from its contacts, with gravity
-//! and drag in closed form. The spheres are placed, and their loads gathered, only when a
-//! checkpoint, the watch or a caller reads them ([`SegmentPath::gather_spheres`]).
+//! the sphere pairs are listed from those segment pairs alone
+//! ([`crate::rigid::segments::near_interval`] picks the spheres along each segment that can
+//! take part), each step places only the spheres the list names, boundaries are tried only by
+//! the spheres of segments that reach them, and each body's load is summed straight from its
+//! contacts, with gravity and drag in closed form. All spheres are placed, and their loads
+//! gathered, only when a checkpoint, the watch or a caller reads them
+//! (`Stepper::gather_rigid_spheres`).
 //!
 //! The sphere-pair list is the sphere path's, pair for pair (both list every pair of spheres of
 //! different staples within r_i + r_j + skin, the spheres placed with the same arithmetic), so
