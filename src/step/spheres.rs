@@ -55,6 +55,43 @@ pub(super) fn pair_contact(
     }
 }
 
+/// The pair records of an evaluation, as one sphere's gather reads them.
+pub(super) struct PairRecords<'a> {
+    /// `first[i]..first[i+1]`: the pairs whose first sphere is i.
+    pub first: &'a [u32],
+    /// `incoming_first[i]..incoming_first[i+1]` index `incoming_pair`: those whose second is i.
+    pub incoming_first: &'a [u32],
+    /// Pair indices grouped by second sphere, ascending.
+    pub incoming_pair: &'a [u32],
+    /// Per pair: whether it touches.
+    pub touching: &'a [bool],
+    /// Per pair: its force and torques.
+    pub out: &'a [PairOut],
+}
+
+impl PairRecords<'_> {
+    /// Adds sphere i's pair forces and torques to `f`, `tq`: as first sphere, then as second,
+    /// each ascending (the fixed order of every gather).
+    #[inline]
+    pub fn add(&self, i: usize, f: &mut Vector3<f64>, tq: &mut Vector3<f64>) {
+        for k in self.first[i] as usize..self.first[i + 1] as usize {
+            if self.touching[k] {
+                let o = &self.out[k];
+                *f += o.force_i;
+                *tq += o.torque_i;
+            }
+        }
+        let incoming = self.incoming_first[i] as usize..self.incoming_first[i + 1] as usize;
+        for &k in &self.incoming_pair[incoming] {
+            if self.touching[k as usize] {
+                let o = &self.out[k as usize];
+                *f -= o.force_i;
+                *tq += o.torque_j;
+            }
+        }
+    }
+}
+
 impl Stepper {
     /// Evaluates forces and torques at the world's current state into `world.force/torque`
     /// (and, for rigid staples, the bodies' loads).
@@ -178,13 +215,13 @@ impl Stepper {
         let gravity = model.gravity;
         let (bond_first, bond_entry, bond_out) =
             (&self.bond_first, &self.bond_entry, &self.bond_out);
-        let (pair_out, pair_touching, incoming_first, incoming_pair) = (
-            &self.pair_out,
-            &self.pair_touching,
-            &self.neighbors.incoming_first,
-            &self.neighbors.incoming_pair,
-        );
-        let first = &contacts.first;
+        let pairs = PairRecords {
+            first: &contacts.first,
+            incoming_first: &self.neighbors.incoming_first,
+            incoming_pair: &self.neighbors.incoming_pair,
+            touching: &self.pair_touching,
+            out: &self.pair_out,
+        };
         let boundaries = &*boundaries;
         motions_at(boundaries, t, &mut self.boundary_motion);
         let boundary_motion = &self.boundary_motion;
@@ -243,21 +280,7 @@ impl Stepper {
                         tq += o.torque_j;
                     }
                 }
-                for k in first[i] as usize..first[i + 1] as usize {
-                    if pair_touching[k] {
-                        let o = &pair_out[k];
-                        f += o.force_i;
-                        tq += o.torque_i;
-                    }
-                }
-                for &k in &incoming_pair[incoming_first[i] as usize..incoming_first[i + 1] as usize]
-                {
-                    if pair_touching[k as usize] {
-                        let o = &pair_out[k as usize];
-                        f -= o.force_i;
-                        tq += o.torque_j;
-                    }
-                }
+                pairs.add(i, &mut f, &mut tq);
                 let k = p.staple[i] as usize;
                 if staple_reach[k] | staple_reach_before[k] == 0 {
                     // No boundary within reach, now or at the last evaluation, so no history

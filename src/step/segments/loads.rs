@@ -4,7 +4,7 @@
 use super::WallRecord;
 use crate::contact::PairEffective;
 use crate::parallel::{MIN_LEN, map_segments_mut2};
-use crate::step::spheres::pair_contact;
+use crate::step::spheres::{PairRecords, pair_contact};
 use crate::step::walls::{SphereMotion, boundary_forces, motions_at};
 use crate::step::{PairOut, Phase, Stepper};
 use crate::world::{WALL_SLOTS, WallSlot, World};
@@ -337,13 +337,13 @@ impl Stepper {
         let bodies = rigid.as_ref().expect("rigid world");
         let drag = *drag;
         let gravity = model.gravity;
-        let (pair_out, pair_touching, incoming_first, incoming_pair) = (
-            &self.pair_out,
-            &self.pair_touching,
-            &self.neighbors.incoming_first,
-            &self.neighbors.incoming_pair,
-        );
-        let first = &contacts.first;
+        let pairs = PairRecords {
+            first: &contacts.first,
+            incoming_first: &self.neighbors.incoming_first,
+            incoming_pair: &self.neighbors.incoming_pair,
+            touching: &self.pair_touching,
+            out: &self.pair_out,
+        };
         let walls = &self.segments.walls;
         let none = WallRecord::default();
         // Drag acted on the velocities of the evaluation, not on those after the last kick
@@ -366,19 +366,7 @@ impl Stepper {
                 };
                 let mut f = p.mass[i] * (gravity - drag * v) + p.external_force[i];
                 let mut tq = p.external_torque[i] - (drag * p.inertia[i]) * w;
-                for k in first[i] as usize..first[i + 1] as usize {
-                    if pair_touching[k] {
-                        f += pair_out[k].force_i;
-                        tq += pair_out[k].torque_i;
-                    }
-                }
-                for &k in &incoming_pair[incoming_first[i] as usize..incoming_first[i + 1] as usize]
-                {
-                    if pair_touching[k as usize] {
-                        f -= pair_out[k as usize].force_i;
-                        tq += pair_out[k as usize].torque_j;
-                    }
-                }
+                pairs.add(i, &mut f, &mut tq);
                 let w = walls.get(i).unwrap_or(&none);
                 *f_out = f + w.force;
                 *t_out = tq + w.torque;
