@@ -45,7 +45,6 @@ impl Stepper {
         let (table, centres) = (&seg.table, &placed);
         let radius = &p.radius;
         let (pair_first, pair_partner) = (&seg.pair_first, &seg.pair_partner);
-        let first_sphere = &world.staples.first_sphere;
         let list = |buffers: &mut Vec<Vec<u32>>, counts: &mut [u32]| {
             let per_body: Vec<Vec<(u32, u32)>> = (0..bodies.len())
                 .into_par_iter()
@@ -94,11 +93,9 @@ impl Stepper {
                 let buffer = &mut buffers[k];
                 buffer.clear();
                 buffer.extend(pairs.iter().map(|&(_, j)| j));
-                let base = first_sphere[k] as usize;
                 for &(i, _) in pairs {
                     counts[i as usize] += 1;
                 }
-                debug_assert!(pairs.iter().all(|&(i, _)| i as usize >= base));
             }
             per_body.len()
         };
