@@ -69,6 +69,8 @@ bench: build
 	  r=$$($(TANGLE) bench speed --scene vibration --staples 1000 --steps 300 --model rigid | grep 'per simulated second' | awk '{print $$6}'); \
 	  printf 'flexible %12.4e  rigid %12.4e  flexible/rigid %7.2f\n' $$f $$r $$(awk "BEGIN { print $$f / $$r }")
 	@printf 'entanglement count: '; $(TANGLE) bench entanglement --staples 1000
+	@echo "== roofline of the flexible step: 1000 staples vibrating (bytes, flops, triad bandwidth) =="
+	@$(TANGLE) bench speed --scene vibration --staples 1000 --steps 500 --roofline $${TANGLE_THREADS:+--threads $$TANGLE_THREADS} | sed -n '/^roofline/,/^measured/p'
 	@$(MAKE) --no-print-directory bench-rigid
 
 ## make bench-rigid: one vibration cycle of the settled 1,000-staple θ = 20° bed (rigid, the

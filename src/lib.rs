@@ -30,6 +30,7 @@ pub mod parallel;
 pub mod particles;
 pub mod pipeline;
 pub mod rigid;
+pub mod roofline;
 pub mod scene;
 pub mod stage;
 pub mod step;

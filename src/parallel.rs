@@ -30,6 +30,48 @@ impl<T> SendPtr<T> {
     }
 }
 
+/// A slice that parallel tasks write disjoint ranges of, each task taking its own range.
+pub struct DisjointMut<'a, T> {
+    ptr: SendPtr<T>,
+    len: usize,
+    _borrow: std::marker::PhantomData<&'a mut [T]>,
+}
+
+// SAFETY: the tasks reach the elements only through `range`, whose callers promise disjoint
+// ranges, so no element is shared between threads.
+unsafe impl<T: Send> Send for DisjointMut<'_, T> {}
+unsafe impl<T: Send> Sync for DisjointMut<'_, T> {}
+
+impl<'a, T> DisjointMut<'a, T> {
+    /// `data`, mutably borrowed for as long as the ranges live.
+    pub fn new(data: &'a mut [T]) -> Self {
+        Self {
+            ptr: SendPtr(data.as_mut_ptr()),
+            len: data.len(),
+            _borrow: std::marker::PhantomData,
+        }
+    }
+
+    /// Elements `r` of the slice.
+    ///
+    /// # Safety
+    /// No two ranges taken from one `DisjointMut` and alive at the same time may overlap.
+    ///
+    /// # Panics
+    /// If `r` is not inside the slice.
+    #[allow(clippy::mut_from_ref)]
+    pub unsafe fn range(&self, r: std::ops::Range<usize>) -> &'a mut [T] {
+        assert!(
+            r.start <= r.end && r.end <= self.len,
+            "range {r:?} past {}",
+            self.len
+        );
+        // SAFETY: inside the slice (checked above), and disjoint from every other live range
+        // (the caller's promise), while the slice stays mutably borrowed.
+        unsafe { std::slice::from_raw_parts_mut(self.ptr.get().add(r.start), r.end - r.start) }
+    }
+}
+
 /// Calls `f(k, &mut data[offsets[k]..offsets[k+1]])` for every k, in parallel.
 ///
 /// # Panics
@@ -104,14 +146,6 @@ pub fn map_segments_mut2<A, B, R, F>(
             f(k, sa, sb)
         })
         .collect_into_vec(out);
-}
-
-/// Maximum of `f(x)` over `items` (exact whatever the order, so deterministic).
-pub fn par_max<T: Sync>(items: &[T], f: impl Fn(&T) -> f64 + Sync + Send) -> f64 {
-    items
-        .par_iter()
-        .map(f)
-        .reduce(|| f64::NEG_INFINITY, f64::max)
 }
 
 /// Sum of `f(x)` over `items` in a thread-count-independent order.

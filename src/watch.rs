@@ -169,7 +169,7 @@ impl Watch {
             + 1e-30
     }
 
-    /// Checks `world`; `bond_strains` are the last evaluation's axial strains per bond.
+    /// Checks `world`; `bond_strains` are the axial strains per bond at its present positions.
     pub fn check(&self, world: &World, bond_strains: impl Iterator<Item = f64>) -> Option<Failure> {
         let p = &world.particles;
         let fail = |cause: Cause, sphere: usize| {

@@ -65,6 +65,8 @@ def main():
         running += points[-1][1] - points[0][1]
         stepped += points[-1][0] - points[0][0]
     first, last = runs[0][0][0], runs[-1][-1][0]
+    if stepped <= 0:
+        sys.exit(f"{args.log}: no cycle was stepped")
     print(f"# cycles {first} to {last}: {running:.0f} s running ({stepped} cycles stepped), "
           f"{running / stepped:.2f} s per cycle stepped; {still:.0f} s stopped")
 

@@ -122,7 +122,7 @@ pub struct BondForce {
 
 /// Below this tan(θ/2) the rotation vector comes from [`atan_over_x`]'s series (a bond's
 /// relative rotation is far smaller, so the step never calls atan2, 10 % of a flexible step).
-const SERIES_TAN_HALF_ANGLE: f64 = 0.05;
+pub(super) const SERIES_TAN_HALF_ANGLE: f64 = 0.05;
 
 /// atan(x)/x for |x| ≤ [`SERIES_TAN_HALF_ANGLE`], from its Taylor series in x² = `x2`: the
 /// first omitted term, x¹²/13, is below 2e-17, under half an ulp of the result.
@@ -138,7 +138,7 @@ fn atan_over_x(x2: f64) -> f64 {
 }
 
 /// Rotation vector (axis·angle, angle in [0, π]) of a unit quaternion.
-fn rotation_vector(q: &UnitQuaternion<f64>) -> Vector3<f64> {
+pub(super) fn rotation_vector(q: &UnitQuaternion<f64>) -> Vector3<f64> {
     // Choose the hemisphere with w ≥ 0 so the angle is the short way round.
     let (w, v) = if q.w < 0.0 {
         (-q.w, -q.imag())
@@ -254,6 +254,12 @@ impl Bond {
             torque_j,
             strain: (len - self.rest_length) / self.rest_length,
         }
+    }
+
+    /// Axial strain (L − L₀)/L₀ with the spheres at `position` (indexed by sphere).
+    pub fn axial_strain(&self, position: &[Vector3<f64>]) -> f64 {
+        let len = (position[self.j as usize] - position[self.i as usize]).norm();
+        (len - self.rest_length) / self.rest_length
     }
 
     /// Elastic energy stored in the bond, J.

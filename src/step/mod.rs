@@ -5,9 +5,13 @@
 //! a constant world-frame ω (spheres have isotropic inertia, so ω̇ = τ/I has no gyroscopic term).
 //!
 //! Forces take one of two paths. The sphere path (`spheres.rs`) runs three parallel passes that
-//! each write their own outputs: bonds → one record per bond, sphere pairs → one record per
-//! listed pair, then one gather per sphere that sums gravity, external load, its bonds, its pairs
-//! (as first sphere, then as second, each ascending) and its boundaries in that fixed order.
+//! each write their own outputs: bonds → one record per bond (four bonds at a time, see
+//! [`crate::bond::lanes`]), sphere pairs → one record per listed pair, then one gather per
+//! sphere that sums gravity, external load, its bonds, its pairs (as first sphere, then as
+//! second, each ascending) and its boundaries in that fixed order. Where the bonds are laid out
+//! staple by staple (always, for staples built here) the bond pass is folded into the gather,
+//! chunk by chunk (`gather.rs`), and a flexible step makes one sweep over the spheres besides
+//! the force passes: the opening kick with the drift (the closing kick ends the gather).
 //! Rigid staples take the segment path (`segments/`) unless told otherwise: the same pair
 //! records, summed per body. Sums never depend on the thread count.
 
@@ -17,6 +21,7 @@ use crate::rigid::SphereUpdate;
 use crate::watch::{Failure, Watch};
 use crate::world::World;
 
+mod gather;
 mod phases;
 mod segments;
 mod spheres;
@@ -27,7 +32,7 @@ pub use phases::{Phase, PhaseClock};
 pub use segments::{
     RigidPath, SEGMENT_MARGIN_SKINS, SegmentPath, default_rigid_path, set_default_rigid_path,
 };
-use verlet::{drift, half_kick};
+use verlet::kick_and_drift;
 use walls::WallOut;
 
 #[derive(Debug, Clone, Copy, Default)]
@@ -50,11 +55,16 @@ pub struct Stepper {
     pair_touching: Vec<bool>,
     bond_first: Vec<u32>,
     bond_entry: Vec<u32>,
+    /// Runs of whole staples whose bonds the gather evaluates itself (`None`: the bonds are
+    /// not laid out staple by staple, and take a pass of their own).
+    gather_chunks: Option<Vec<gather::GatherChunk>>,
     wall_out: Vec<WallOut>,
     /// Entries of `wall_out` in use per sphere (the reduction reads only those).
     wall_count: Vec<u8>,
     wall_partial: Vec<Vector3<f64>>,
     bonds_seen: usize,
+    /// Staple count (+1) the bond index and chunks were made for.
+    staples_seen: usize,
     /// Each boundary's displacement and velocity at the evaluation's time (once per step, not
     /// once per sphere: a sinusoid's sine was 12 % of a vibrating step).
     boundary_motion: Vec<(Vector3<f64>, Vector3<f64>)>,
@@ -131,7 +141,15 @@ impl Stepper {
 
     fn check(&mut self, world: &World) {
         self.since_check = 0;
-        let strains = self.bond_out.iter().map(|b| b.strain);
+        // Flexible staples' bond strains from the positions (the records of the chunked
+        // gather do not outlive their chunk); rigid staples evaluate no bonds.
+        let x = &world.particles.position;
+        let bonds = if world.rigid.is_none() {
+            &world.bonds[..]
+        } else {
+            &[]
+        };
+        let strains = bonds.iter().map(|b| b.axial_strain(x));
         self.failure = self.watch.check(world, strains);
         self.lap(Phase::Watch);
     }
@@ -165,10 +183,20 @@ impl Stepper {
                 fill[sphere] += 1;
             }
         }
+        self.gather_chunks = gather::gather_chunks(
+            &world.staples.first_sphere,
+            n,
+            &world.bonds,
+            &self.bond_first,
+            &self.bond_entry,
+        );
         self.bond_out.clear();
-        self.bond_out
-            .resize(world.bonds.len(), BondForce::default());
+        if self.gather_chunks.is_none() {
+            self.bond_out
+                .resize(world.bonds.len(), BondForce::default());
+        }
         self.bonds_seen = world.bonds.len();
+        self.staples_seen = world.staples.first_sphere.len();
     }
 
     /// Advances `world` by `steps` time steps, or fewer if the watch finds a numerical failure
@@ -230,15 +258,14 @@ impl Stepper {
             if !world.forces_current {
                 self.compute_forces(world);
             }
+            // Kick–drift in one pass, and the closing kick inside the force gather: the
+            // arithmetic of separate passes, with two fewer sweeps over the spheres.
             let dt = world.dt;
-            half_kick(world, 0.5 * dt);
-            drift(world, dt);
+            kick_and_drift(world, 0.5 * dt, dt);
             world.time += dt;
             world.step += 1;
             self.lap(Phase::Motion);
-            self.compute_forces(world);
-            half_kick(world, 0.5 * dt);
-            self.lap(Phase::Motion);
+            self.evaluate_spheres(world, Some(0.5 * dt));
         }
         self.add_boundary_impulse(world);
         self.lap(Phase::Reactions);

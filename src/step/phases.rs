@@ -6,15 +6,17 @@ use std::time::Instant;
 /// A phase of a step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Phase {
-    /// Kicks and drifts (spheres, or bodies and the placing of their spheres).
+    /// Kicks and drifts (spheres, or bodies and the placing of their spheres); a flexible
+    /// step's closing half kick is booked to the gather that does it.
     Motion,
     /// The neighbour list's rebuild test and rebuilds.
     Neighbors,
-    /// The bond pass.
+    /// The bond pass (empty where the gather evaluates the bonds chunk by chunk).
     Bonds,
     /// The sphere-pair pass.
     Pairs,
-    /// The per-sphere gather: gravity, drag, bonds, pairs and boundaries.
+    /// The per-sphere gather: gravity, drag, bonds, pairs and boundaries (and, flexible
+    /// staples, the closing half kick).
     Gather,
     /// Boundary reactions and impulses.
     Reactions,

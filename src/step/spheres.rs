@@ -2,12 +2,13 @@
 //! (boundaries included), in three parallel passes that each write their own outputs. Flexible
 //! staples always take it; rigid ones take it on [`super::RigidPath::Spheres`].
 
-use super::walls::{
-    SphereMotion, boundary_forces, bounding_sphere, motions_at, reachable_boundaries,
-};
+use super::gather::{Gather, PairRecords};
+use super::walls::{bounding_sphere, motions_at, reachable_boundaries};
 use super::{PairOut, Phase, Stepper};
+use crate::bond::{BondForce, Kernel, SphereStates, bond_forces_here};
 use crate::contact::{ContactKinematics, PairEffective};
-use crate::parallel::{MIN_LEN, REDUCTION_CHUNK, par_max};
+use crate::parallel::DisjointMut;
+use crate::parallel::{MIN_LEN, REDUCTION_CHUNK};
 use crate::world::{WALL_SLOTS, WallSlot, World};
 use nalgebra::Vector3;
 use rayon::prelude::*;
@@ -55,41 +56,10 @@ pub(super) fn pair_contact(
     }
 }
 
-/// The pair records of an evaluation, as one sphere's gather reads them.
-pub(super) struct PairRecords<'a> {
-    /// `first[i]..first[i+1]`: the pairs whose first sphere is i.
-    pub first: &'a [u32],
-    /// `incoming_first[i]..incoming_first[i+1]` index `incoming_pair`: those whose second is i.
-    pub incoming_first: &'a [u32],
-    /// Pair indices grouped by second sphere, ascending.
-    pub incoming_pair: &'a [u32],
-    /// Per pair: whether it touches.
-    pub touching: &'a [bool],
-    /// Per pair: its force and torques.
-    pub out: &'a [PairOut],
-}
-
-impl PairRecords<'_> {
-    /// Adds sphere i's pair forces and torques to `f`, `tq`: as first sphere, then as second,
-    /// each ascending (the fixed order of every gather).
-    #[inline]
-    pub fn add(&self, i: usize, f: &mut Vector3<f64>, tq: &mut Vector3<f64>) {
-        for k in self.first[i] as usize..self.first[i + 1] as usize {
-            if self.touching[k] {
-                let o = &self.out[k];
-                *f += o.force_i;
-                *tq += o.torque_i;
-            }
-        }
-        let incoming = self.incoming_first[i] as usize..self.incoming_first[i + 1] as usize;
-        for &k in &self.incoming_pair[incoming] {
-            if self.touching[k as usize] {
-                let o = &self.out[k as usize];
-                *f -= o.force_i;
-                *tq += o.torque_j;
-            }
-        }
-    }
+thread_local! {
+    /// Per worker thread, the bond records of the chunk it gathers (reused: no allocation
+    /// once it has grown to a chunk's bonds).
+    static CHUNK_BONDS: std::cell::RefCell<Vec<BondForce>> = const { std::cell::RefCell::new(Vec::new()) };
 }
 
 impl Stepper {
@@ -99,6 +69,14 @@ impl Stepper {
     /// This also advances the contact histories by one time step, so call it once per step
     /// ([`Stepper::step`] does); it is public for tests and diagnostics.
     pub fn compute_forces(&mut self, world: &mut World) {
+        self.evaluate_spheres(world, None);
+    }
+
+    /// [`Stepper::compute_forces`]; with `kick` = Some(h) (flexible staples only) each sphere's
+    /// gather ends with its closing half kick of h seconds (the arithmetic of a kick pass of its
+    /// own, one sweep fewer over the spheres).
+    pub(super) fn evaluate_spheres(&mut self, world: &mut World, kick: Option<f64>) {
+        debug_assert!(kick.is_none() || world.rigid.is_none());
         if self.on_segments(world) {
             // The segment path, then the spheres as the sphere path leaves them.
             self.segments.note_externals(world);
@@ -111,6 +89,7 @@ impl Stepper {
         self.segments.invalidate();
         if self.bonds_seen != world.bonds.len()
             || self.bond_first.len() != world.particles.len() + 1
+            || self.staples_seen != world.staples.first_sphere.len()
         {
             self.index_bonds(world);
         }
@@ -152,17 +131,13 @@ impl Stepper {
         let pair_moduli = PairEffective::sphere_sphere(&mat, 1.0, 1.0, &mat, 1.0, 1.0);
         let wall_moduli = PairEffective::sphere_wall(&mat, 1.0, 1.0, &mat);
 
-        // Pass 1: bonds (rigid staples have none to evaluate).
+        // Pass 1: bonds (rigid staples have none to evaluate), unless the gather evaluates
+        // them chunk by chunk (see `gather.rs`).
         let bonded = world.rigid.is_none();
-        let bonds: &[crate::bond::Bond] = if bonded { bonds } else { &[] };
-        bonds
-            .par_iter()
-            .zip(self.bond_out.par_iter_mut())
-            .for_each(|(b, out)| {
-                *out = b.force(&p.bond_kinematics(b.i as usize, b.j as usize));
-            });
-        if bonded && !self.bond_out.is_empty() {
-            let worst = par_max(&self.bond_out, |o| o.strain.abs());
+        let chunked = bonded && self.gather_chunks.is_some();
+        if bonded && !chunked {
+            let worst =
+                crate::bond::bond_forces(bonds, p, &mut self.bond_out[..bonds.len()], Kernel::Best);
             *max_bond_strain = max_bond_strain.max(worst);
         }
         if let Some(c) = &mut self.clock {
@@ -213,8 +188,6 @@ impl Stepper {
 
         // Pass 3: gather per sphere, boundaries included.
         let gravity = model.gravity;
-        let (bond_first, bond_entry, bond_out) =
-            (&self.bond_first, &self.bond_entry, &self.bond_out);
         let pairs = PairRecords {
             first: &contacts.first,
             incoming_first: &self.neighbors.incoming_first,
@@ -250,62 +223,117 @@ impl Stepper {
                     *mask = reachable_boundaries(&centre, reach, boundaries, boundary_motion, t);
                 });
         }
-        let (staple_reach, staple_reach_before) = (&self.staple_reach, &self.staple_reach_before);
         self.wall_out
             .resize(p.len(), [(WallSlot::EMPTY, Vector3::zeros()); WALL_SLOTS]);
         self.wall_count.resize(p.len(), 0);
-        force
-            .par_iter_mut()
-            .zip(torque.par_iter_mut())
-            .zip(wall_contacts.par_iter_mut())
-            .zip(self.wall_out.par_iter_mut())
-            .zip(self.wall_count.par_iter_mut())
-            .enumerate()
-            .with_min_len(MIN_LEN)
-            .for_each(|(i, ((((f_out, t_out), slots), wall_out), wall_count))| {
-                let mut f = p.mass[i] * (gravity - drag * p.velocity[i]) + p.external_force[i];
-                let mut tq = p.external_torque[i] - (drag * p.inertia[i]) * p.angular_velocity[i];
-                let my_bonds = if bonded {
-                    &bond_entry[bond_first[i] as usize..bond_first[i + 1] as usize]
-                } else {
-                    &[]
-                };
-                for &e in my_bonds {
-                    let o = &bond_out[(e >> 1) as usize];
-                    if e & 1 == 0 {
-                        f -= o.force_j;
-                        tq += o.torque_i;
-                    } else {
-                        f += o.force_j;
-                        tq += o.torque_j;
-                    }
-                }
-                pairs.add(i, &mut f, &mut tq);
-                let k = p.staple[i] as usize;
-                if staple_reach[k] | staple_reach_before[k] == 0 {
-                    // No boundary within reach, now or at the last evaluation, so no history
-                    // to clear either.
-                    *wall_count = 0;
-                    *f_out = f;
-                    *t_out = tq;
-                    return;
-                }
-                let (fw, tw, n) = boundary_forces(
-                    &SphereMotion::of(p, i),
-                    boundaries,
-                    staple_reach[k],
-                    boundary_motion,
-                    slots,
-                    wall_out,
-                    &law,
-                    &wall_moduli,
-                    t,
-                    dt,
+        // The gather writes each sphere's velocity and spin (its kick) after reading them;
+        // nothing else reads them in this pass but the bonds of the sphere's own chunk.
+        let crate::world::Particles {
+            position,
+            orientation,
+            velocity,
+            angular_velocity,
+            radius,
+            mass,
+            inertia,
+            staple,
+            frozen,
+            external_force,
+            external_torque,
+        } = p;
+        let gather = Gather {
+            gravity,
+            drag,
+            position,
+            radius,
+            mass,
+            inertia,
+            staple,
+            frozen,
+            external: (external_force, external_torque),
+            bonded,
+            bond_index: (&self.bond_first, &self.bond_entry),
+            pairs,
+            reach: (&self.staple_reach, &self.staple_reach_before),
+            boundaries: (boundaries, &self.boundary_motion),
+            wall_law: (&law, &wall_moduli),
+            t,
+            dt,
+            kick,
+        };
+        match self.gather_chunks.as_deref().filter(|_| bonded) {
+            None => {
+                let records = &self.bond_out;
+                force
+                    .par_iter_mut()
+                    .zip(torque.par_iter_mut())
+                    .zip(wall_contacts.par_iter_mut())
+                    .zip(self.wall_out.par_iter_mut())
+                    .zip(self.wall_count.par_iter_mut())
+                    .zip(velocity.par_iter_mut())
+                    .zip(angular_velocity.par_iter_mut())
+                    .enumerate()
+                    .with_min_len(MIN_LEN)
+                    .for_each(|(i, outputs)| gather.sphere(i, outputs.into(), records, 0));
+            }
+            Some(chunks) => {
+                let outputs = (
+                    DisjointMut::new(force),
+                    DisjointMut::new(torque),
+                    DisjointMut::new(wall_contacts),
+                    DisjointMut::new(&mut self.wall_out),
+                    DisjointMut::new(&mut self.wall_count),
+                    DisjointMut::new(velocity),
+                    DisjointMut::new(angular_velocity),
                 );
-                *wall_count = n as u8;
-                *f_out = f + fw;
-                *t_out = tq + tw;
-            });
+                let (position, orientation) = (&*position, &*orientation);
+                let worst = chunks
+                    .par_iter()
+                    .map(|c| {
+                        let r = c.spheres[0] as usize..c.spheres[1] as usize;
+                        // SAFETY: the chunks' sphere ranges are disjoint (consecutive runs
+                        // of staples, `gather_chunks`), each taken once.
+                        let (f, tq, slots, wall_out, wall_count, v, w) = unsafe {
+                            (
+                                outputs.0.range(r.clone()),
+                                outputs.1.range(r.clone()),
+                                outputs.2.range(r.clone()),
+                                outputs.3.range(r.clone()),
+                                outputs.4.range(r.clone()),
+                                outputs.5.range(r.clone()),
+                                outputs.6.range(r.clone()),
+                            )
+                        };
+                        let bonds = &bonds[c.bonds[0] as usize..c.bonds[1] as usize];
+                        CHUNK_BONDS.with_borrow_mut(|records| {
+                            records.resize(bonds.len(), BondForce::default());
+                            let states = SphereStates {
+                                first: r.start,
+                                position: &position[r.clone()],
+                                orientation: &orientation[r.clone()],
+                                velocity: v,
+                                angular_velocity: w,
+                            };
+                            let worst = bond_forces_here(bonds, &states, records, Kernel::Best);
+                            let outs = f
+                                .iter_mut()
+                                .zip(tq)
+                                .zip(slots)
+                                .zip(wall_out)
+                                .zip(wall_count)
+                                .zip(v.iter_mut())
+                                .zip(w.iter_mut());
+                            for (k, outputs) in outs.enumerate() {
+                                let i = r.start + k;
+                                gather.sphere(i, outputs.into(), records, c.bonds[0] as usize);
+                            }
+                            worst
+                        })
+                    })
+                    .reduce(|| f64::NEG_INFINITY, f64::max);
+                *max_bond_strain = max_bond_strain.max(worst);
+            }
+        }
 
         if let Some(c) = &mut self.clock {
             c.lap(Phase::Gather);

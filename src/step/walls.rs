@@ -78,20 +78,6 @@ pub(super) struct SphereMotion {
     pub m: f64,
 }
 
-impl SphereMotion {
-    /// Sphere `i` of `p` as it is placed.
-    #[inline]
-    pub fn of(p: &crate::world::Particles, i: usize) -> Self {
-        SphereMotion {
-            x: p.position[i],
-            v: p.velocity[i],
-            w: p.angular_velocity[i],
-            r: p.radius[i],
-            m: p.mass[i],
-        }
-    }
-}
-
 /// Contacts of `sphere` with every active boundary in `reach` (a bit per boundary); updates
 /// its history slots.
 #[allow(clippy::too_many_arguments)]

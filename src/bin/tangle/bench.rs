@@ -210,6 +210,7 @@ pub fn bench(which: BenchCommand) -> anyhow::Result<()> {
             skin,
             phases,
             rigid_path,
+            roofline,
         } => {
             if let Some(t) = threads {
                 rayon::ThreadPoolBuilder::new()
@@ -280,6 +281,9 @@ pub fn bench(which: BenchCommand) -> anyhow::Result<()> {
                     c.report()
                 );
             }
+            if roofline {
+                print_roofline(&world, &r, model);
+            }
             println!("sphere-steps/s: {:.4e}", r.sphere_steps_per_second());
             if scene == BenchScene::Vibration {
                 println!("wall s per cycle: {:.3}", per_simulated_second / 20.0);
@@ -287,6 +291,46 @@ pub fn bench(which: BenchCommand) -> anyhow::Result<()> {
         }
     }
     Ok(())
+}
+
+/// The roofline of a timed flexible run: bytes and flops per sphere-step and pass, the triad
+/// bandwidth out of cache (three 256 MiB arrays) and in cache (three 2 MiB arrays: in cache
+/// where the last-level cache holds 6 MiB, a memory figure where it does not), and the
+/// measured time per sphere-step against the time its bytes take at each.
+fn print_roofline(
+    world: &tangle::World,
+    r: &tangle::bench::SpeedResult,
+    model: tangle::rigid::StapleModel,
+) {
+    if model != tangle::rigid::StapleModel::Flexible {
+        println!("roofline: flexible staples only");
+        return;
+    }
+    let passes = tangle::roofline::flexible_step_traffic(world, r.listed_pairs.0, r.listed_pairs.1);
+    println!("roofline of the flexible step, per sphere-step:");
+    for p in &passes {
+        println!(
+            "  {:<14} {:7.1} B {:7.1} flops ({})",
+            p.pass, p.bytes, p.flops, p.flops_source
+        );
+    }
+    let bytes: f64 = passes.iter().map(|p| p.bytes).sum();
+    let flops: f64 = passes.iter().map(|p| p.flops).sum();
+    println!("  {:<14} {bytes:7.1} B {flops:7.1} flops", "total");
+    let dram = tangle::roofline::triad_bandwidth(256 << 20, 5);
+    let cache = tangle::roofline::triad_bandwidth(2 << 20, 50);
+    let threads = rayon::current_num_threads();
+    println!(
+        "memory bandwidth (STREAM triad, {threads} threads): {dram:.1} GB/s out of cache, {cache:.1} GB/s in cache"
+    );
+    let measured = 1e9 / r.sphere_steps_per_second();
+    let (floor_dram, floor_cache) = (bytes / dram, bytes / cache);
+    println!(
+        "measured {measured:.1} ns per sphere-step; its bytes take {floor_dram:.1} ns at the out-of-cache bandwidth ({:.1}x), {floor_cache:.1} ns in cache ({:.1}x); {:.2} GFLOP/s",
+        measured / floor_dram,
+        measured / floor_cache,
+        flops / measured
+    );
 }
 
 /// Seeds written as the command line takes them.

@@ -292,6 +292,11 @@ pub enum BenchCommand {
         /// gathered each step, the reference it is timed against).
         #[arg(long, value_enum, default_value_t = tangle::step::RigidPath::Segments)]
         rigid_path: tangle::step::RigidPath,
+        /// Flexible staples: also print the bytes and flops per sphere-step of each pass, this
+        /// machine's memory bandwidth (a STREAM triad, out of cache and in cache) and how far
+        /// the measured step is from the time those bytes take at that bandwidth.
+        #[arg(long)]
+        roofline: bool,
     },
 }
 

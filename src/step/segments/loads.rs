@@ -4,7 +4,8 @@
 use super::WallRecord;
 use crate::contact::PairEffective;
 use crate::parallel::{MIN_LEN, map_segments_mut2};
-use crate::step::spheres::{PairRecords, pair_contact};
+use crate::step::gather::PairRecords;
+use crate::step::spheres::pair_contact;
 use crate::step::walls::{SphereMotion, boundary_forces, motions_at};
 use crate::step::{PairOut, Phase, Stepper};
 use crate::world::{WALL_SLOTS, WallSlot, World};
