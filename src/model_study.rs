@@ -226,9 +226,11 @@ const OBSERVABLES: [Observable; 5] = [
     ("peaks per pull", |r| r.strengths.len() as f64),
 ];
 
-/// Markdown tables of a study: each observable's mean ± 95 % half-width per configuration and
-/// every other configuration's difference from the first (Welch), then the mean wall time of
-/// each stage and the speed-up over the first.
+/// Markdown tables of a study: each observable's mean ± 95 % half-width per configuration,
+/// every other configuration's difference from the first as two independent sets (Welch) and
+/// paired by seed (every configuration runs the same seeds, so the same placements: the
+/// interval of the per-seed differences, far tighter where the seeds' spread is shared), then
+/// the mean wall time of each stage and the speed-up over the first.
 pub fn summary_tables(labels: &[String], results: &[Vec<ChainResult>]) -> String {
     let others = &labels[1..];
     let mut md = String::from("| observable |");
@@ -238,7 +240,10 @@ pub fn summary_tables(labels: &[String], results: &[Vec<ChainResult>]) -> String
     for l in others {
         md.push_str(&format!(" {l} − {} |", labels[0]));
     }
-    md.push_str(&format!("\n|---|{}\n", "---|".repeat(2 * labels.len() - 1)));
+    for l in others {
+        md.push_str(&format!(" {l} − {} paired |", labels[0]));
+    }
+    md.push_str(&format!("\n|---|{}\n", "---|".repeat(3 * labels.len() - 2)));
     for (name, get) in OBSERVABLES {
         let v: Vec<Vec<f64>> = results
             .iter()
@@ -252,6 +257,15 @@ pub fn summary_tables(labels: &[String], results: &[Vec<ChainResult>]) -> String
         for x in &v[1..] {
             let (d, h) = difference_ci95(x, &v[0]);
             md.push_str(&format!(" {d:+.4} ± {h:.4} |"));
+        }
+        for (c, x) in v.iter().enumerate().skip(1) {
+            let seeds = |k: usize| results[k].iter().map(|r| r.seed).collect::<Vec<_>>();
+            if seeds(c) == seeds(0) {
+                let (d, h) = paired_difference_ci95(x, &v[0]);
+                md.push_str(&format!(" {d:+.4} ± {h:.4} |"));
+            } else {
+                md.push_str(" (other seeds) |");
+            }
         }
         md.push('\n');
     }
@@ -317,6 +331,19 @@ pub fn difference_ci95(a: &[f64], b: &[f64]) -> (f64, f64) {
     (ma - mb, t975(dof) * se2.sqrt())
 }
 
+/// Mean of the differences a[k] − b[k] of paired values (pairs where either is not finite are
+/// left out) and the half-width of its 95 % interval (Student's t over the differences).
+pub fn paired_difference_ci95(a: &[f64], b: &[f64]) -> (f64, f64) {
+    assert_eq!(a.len(), b.len(), "paired values come in pairs");
+    let d: Vec<f64> = a
+        .iter()
+        .zip(b)
+        .filter(|(x, y)| x.is_finite() && y.is_finite())
+        .map(|(x, y)| x - y)
+        .collect();
+    mean_ci95(&d)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -348,12 +375,22 @@ mod tests {
         ];
         let md = summary_tables(&labels, &results);
         let lines: Vec<&str> = md.lines().collect();
-        assert_eq!(lines[0], "| observable | a | b | c | b − a | c − a |");
-        assert_eq!(lines[1], "|---|---|---|---|---|---|");
-        // Packing: means 0.11, 0.21, 0.11; b − a = +0.1 exactly, c − a = 0.
+        assert_eq!(
+            lines[0],
+            "| observable | a | b | c | b − a | c − a | b − a paired | c − a paired |"
+        );
+        assert_eq!(lines[1], "|---|---|---|---|---|---|---|---|");
+        // Packing: means 0.11, 0.21, 0.11; b − a = +0.1 exactly, c − a = 0; paired, every
+        // seed differs by the same amount, so the paired intervals have zero width where
+        // Welch's do not.
         assert!(lines[2].starts_with("| packing fraction after pluviation | 0.1100 ± "));
         assert!(lines[2].contains("| +0.1000 ± "), "{}", lines[2]);
         assert!(lines[2].contains("| +0.0000 ± "), "{}", lines[2]);
+        assert!(
+            lines[2].ends_with("| +0.1000 ± 0.0000 | +0.0000 ± 0.0000 |"),
+            "{}",
+            lines[2]
+        );
         // Speed-ups of the pull: 12/6 = 2 and 12/3 = 4.
         let pull = lines.iter().find(|l| l.starts_with("| pull |")).unwrap();
         assert_eq!(*pull, "| pull | 12.00 | 6.00 | 3.00 | 2.00 | 4.00 |");
@@ -377,5 +414,17 @@ mod tests {
         let (d, hd) = difference_ci95(&w, &v);
         assert!((d - 3.0).abs() < 1e-12);
         assert!((hd - 2.306 * (2.0f64 / 5.0).sqrt()).abs() < 2e-3, "{hd}");
+        // Paired: the spread the two share cancels; what is left is the spread of the
+        // differences (here 0.1 ± the t interval of [0.1, 0.2, 0.0, 0.1, 0.1]).
+        let u: Vec<f64> = v
+            .iter()
+            .zip([0.1, 0.2, 0.0, 0.1, 0.1])
+            .map(|(x, e)| x + e)
+            .collect();
+        let (dp, hp) = paired_difference_ci95(&u, &v);
+        assert!((dp - 0.1).abs() < 1e-12);
+        let sd = (0.02f64 / 4.0).sqrt();
+        assert!((hp - 2.7764 * sd / 5f64.sqrt()).abs() < 1e-3, "{hp}");
+        assert!(hp < 0.1 * difference_ci95(&u, &v).1);
     }
 }

@@ -368,3 +368,65 @@ fn first_overlap(world: &World) -> Option<(usize, usize, f64)> {
     }
     worst
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn both_staple_models_start_from_the_same_column() {
+        // The paired rigid-against-flexible study rests on this: one seed, one column. The
+        // staples are placed by the same draws (the model is not an input of the placement);
+        // freezing them into bodies then moves each sphere by the round-off of rebuilding it
+        // from its body's frame.
+        for theta_deg in [20.0, 90.0] {
+            for seed in [1, 7] {
+                let stage = |staple_model| Pluviation {
+                    staples: 40,
+                    seed,
+                    staple: StapleGeometry {
+                        theta_deg,
+                        ..StapleGeometry::default()
+                    },
+                    staple_model,
+                    ..Default::default()
+                };
+                let flexible = stage(StapleModel::Flexible).build(Model::paper()).unwrap();
+                let rigid = stage(StapleModel::Rigid).build(Model::paper()).unwrap();
+                assert!(rigid.rigid.is_some() && flexible.rigid.is_none());
+                let (f, r) = (&flexible.particles, &rigid.particles);
+                assert_eq!(flexible.staples, rigid.staples);
+                assert_eq!(f.len(), r.len());
+                let moved = f
+                    .position
+                    .iter()
+                    .zip(&r.position)
+                    .map(|(a, b)| (a - b).norm())
+                    .fold(0.0, f64::max);
+                assert!(moved < 1e-17, "θ = {theta_deg}°, seed {seed}: {moved:e} m");
+                assert!(r.velocity.iter().all(|v| v.norm() < 1e-18));
+                // Each body sits at its staple's centre of mass in the flexible world.
+                let bodies = rigid.rigid.as_ref().unwrap();
+                for k in 0..flexible.staples.len() {
+                    let spheres = flexible.staples.spheres(k);
+                    let mass: f64 = spheres.clone().map(|i| f.mass[i]).sum();
+                    let centre = spheres
+                        .map(|i| f.mass[i] * f.position[i])
+                        .sum::<Vector3<f64>>()
+                        / mass;
+                    let off = (centre - bodies.position[k]).norm();
+                    assert!(off < 1e-17, "staple {k}: {off:e} m");
+                }
+                // A different seed is a different column.
+                let other = Pluviation {
+                    seed: seed + 1,
+                    ..stage(StapleModel::Flexible)
+                };
+                assert_ne!(
+                    other.build(Model::paper()).unwrap().particles.position,
+                    f.position
+                );
+            }
+        }
+    }
+}
