@@ -3,5 +3,5 @@
 pub mod lanes;
 pub mod rotational;
 
-pub use lanes::{Kernel, SphereStates, bond_forces, bond_forces_here};
+pub use lanes::{SphereStates, bond_forces, bond_forces_here};
 pub use rotational::{Bond, BondForce, BondKinematics, BondStiffness};

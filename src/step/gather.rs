@@ -95,7 +95,23 @@ pub(super) struct PairRecords<'a> {
     pub out: &'a [PairOut],
 }
 
-impl PairRecords<'_> {
+impl<'a> PairRecords<'a> {
+    /// The records of the pairs `neighbors` lists (`first` the store's CSR offsets).
+    pub fn listed(
+        first: &'a [u32],
+        neighbors: &'a crate::neighbor::NeighborList,
+        touching: &'a [bool],
+        out: &'a [PairOut],
+    ) -> Self {
+        PairRecords {
+            first,
+            incoming_first: &neighbors.incoming_first,
+            incoming_pair: &neighbors.incoming_pair,
+            touching,
+            out,
+        }
+    }
+
     /// Adds sphere i's pair forces and torques to `f`, `tq`: as first sphere, then as second,
     /// each ascending (the fixed order of every gather).
     #[inline]

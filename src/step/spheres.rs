@@ -5,7 +5,7 @@
 use super::gather::{Gather, PairRecords};
 use super::walls::{bounding_sphere, motions_at, reachable_boundaries};
 use super::{PairOut, Phase, Stepper};
-use crate::bond::{BondForce, Kernel, SphereStates, bond_forces_here};
+use crate::bond::{BondForce, SphereStates, bond_forces_here};
 use crate::contact::{ContactKinematics, PairEffective};
 use crate::parallel::DisjointMut;
 use crate::parallel::{MIN_LEN, REDUCTION_CHUNK};
@@ -136,8 +136,7 @@ impl Stepper {
         let bonded = world.rigid.is_none();
         let chunked = bonded && self.gather_chunks.is_some();
         if bonded && !chunked {
-            let worst =
-                crate::bond::bond_forces(bonds, p, &mut self.bond_out[..bonds.len()], Kernel::Best);
+            let worst = crate::bond::bond_forces(bonds, p, &mut self.bond_out[..bonds.len()]);
             *max_bond_strain = max_bond_strain.max(worst);
         }
         if let Some(c) = &mut self.clock {
@@ -188,13 +187,12 @@ impl Stepper {
 
         // Pass 3: gather per sphere, boundaries included.
         let gravity = model.gravity;
-        let pairs = PairRecords {
-            first: &contacts.first,
-            incoming_first: &self.neighbors.incoming_first,
-            incoming_pair: &self.neighbors.incoming_pair,
-            touching: &self.pair_touching,
-            out: &self.pair_out,
-        };
+        let pairs = PairRecords::listed(
+            &contacts.first,
+            &self.neighbors,
+            &self.pair_touching,
+            &self.pair_out,
+        );
         let boundaries = &*boundaries;
         motions_at(boundaries, t, &mut self.boundary_motion);
         let boundary_motion = &self.boundary_motion;
@@ -314,7 +312,7 @@ impl Stepper {
                                 velocity: v,
                                 angular_velocity: w,
                             };
-                            let worst = bond_forces_here(bonds, &states, records, Kernel::Best);
+                            let worst = bond_forces_here(bonds, &states, records);
                             let outs = f
                                 .iter_mut()
                                 .zip(tq)

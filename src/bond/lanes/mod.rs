@@ -199,24 +199,15 @@ fn evaluate_all_avx(bonds: &[Bond], p: &SphereStates, out: &mut [BondForce]) {
     evaluate_all::<Wide>(bonds, p, out)
 }
 
-/// Which instructions [`bond_forces`] uses.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Kernel {
-    /// The best the processor has (AVX where present).
-    Best,
-    /// The portable build's own instructions (SSE2 on x86-64).
-    Portable,
-}
-
-/// One task's bonds by `kernel`.
-fn evaluate_with(kernel: Kernel, bonds: &[Bond], p: &SphereStates, out: &mut [BondForce]) {
+/// One task's bonds, by the AVX kernel where the processor has AVX, else the portable one
+/// (the same bits either way).
+fn evaluate_with(bonds: &[Bond], p: &SphereStates, out: &mut [BondForce]) {
     #[cfg(target_arch = "x86_64")]
-    if kernel == Kernel::Best && std::arch::is_x86_feature_detected!("avx") {
+    if std::arch::is_x86_feature_detected!("avx") {
         // SAFETY: the processor has AVX (checked just above).
         unsafe { evaluate_all_avx(bonds, p, out) };
         return;
     }
-    let _ = kernel;
     evaluate_all::<Pair>(bonds, p, out);
 }
 
@@ -251,14 +242,9 @@ impl<'a> SphereStates<'a> {
 
 /// The forces of `bonds` (whose spheres `p` holds) into `out`, one task's worth on the calling
 /// thread; returns the largest |axial strain| (−∞ with no bonds).
-pub fn bond_forces_here(
-    bonds: &[Bond],
-    p: &SphereStates,
-    out: &mut [BondForce],
-    kernel: Kernel,
-) -> f64 {
+pub fn bond_forces_here(bonds: &[Bond], p: &SphereStates, out: &mut [BondForce]) -> f64 {
     assert_eq!(bonds.len(), out.len(), "one output per bond");
-    evaluate_with(kernel, bonds, p, out);
+    evaluate_with(bonds, p, out);
     out.iter()
         .map(|f| f.strain.abs())
         .fold(f64::NEG_INFINITY, f64::max)
@@ -267,13 +253,13 @@ pub fn bond_forces_here(
 /// Every bond's forces and torques at the spheres' present state into `out` (one per bond), in
 /// parallel tasks of a fixed number of bonds; returns the largest |axial strain| (−∞ with no
 /// bonds), found as the records are written rather than in a pass of its own over them.
-pub fn bond_forces(bonds: &[Bond], p: &Particles, out: &mut [BondForce], kernel: Kernel) -> f64 {
+pub fn bond_forces(bonds: &[Bond], p: &Particles, out: &mut [BondForce]) -> f64 {
     assert_eq!(bonds.len(), out.len(), "one output per bond");
     let states = SphereStates::of(p);
     bonds
         .par_chunks(TASK_BONDS)
         .zip(out.par_chunks_mut(TASK_BONDS))
-        .map(|(b, o)| bond_forces_here(b, &states, o, kernel))
+        .map(|(b, o)| bond_forces_here(b, &states, o))
         .reduce(|| f64::NEG_INFINITY, f64::max)
 }
 
@@ -360,7 +346,7 @@ mod tests {
         let (bonds, p) = deformed_chain(103);
         let reference = scalar(&bonds, &p);
         let mut out = vec![BondForce::default(); bonds.len()];
-        bond_forces(&bonds, &p, &mut out, Kernel::Best);
+        bond_forces(&bonds, &p, &mut out);
         let scale = |v: &dyn Fn(&BondForce) -> Vector3<f64>| {
             reference.iter().map(|f| v(f).norm()).fold(0.0, f64::max)
         };
@@ -388,9 +374,10 @@ mod tests {
     fn a_bond_gets_the_same_bits_wherever_it_sits_and_whatever_the_instructions() {
         let (bonds, p) = deformed_chain(41);
         let mut best = vec![BondForce::default(); bonds.len()];
-        bond_forces(&bonds, &p, &mut best, Kernel::Best);
+        bond_forces(&bonds, &p, &mut best);
+        // The portable SSE2 lanes against whatever `bond_forces` chose (AVX where present).
         let mut portable = vec![BondForce::default(); bonds.len()];
-        bond_forces(&bonds, &p, &mut portable, Kernel::Portable);
+        evaluate_all::<Pair>(&bonds, &SphereStates::of(&p), &mut portable);
         assert_eq!(best, portable);
         // The plain-array lanes (the form off x86-64) give the same bits too.
         let mut array = vec![BondForce::default(); bonds.len()];
@@ -399,7 +386,7 @@ mod tests {
         // Shifted by one, every bond lands in another lane and the last group is short.
         for shift in 1..LANES {
             let mut shifted = vec![BondForce::default(); bonds.len() - shift];
-            bond_forces(&bonds[shift..], &p, &mut shifted, Kernel::Best);
+            bond_forces(&bonds[shift..], &p, &mut shifted);
             assert_eq!(shifted[..], best[shift..]);
         }
     }
@@ -409,7 +396,7 @@ mod tests {
         // The chunked gather hands the kernel the state of its own spheres only.
         let (bonds, p) = deformed_chain(40);
         let mut whole = vec![BondForce::default(); bonds.len()];
-        let worst_whole = bond_forces(&bonds, &p, &mut whole, Kernel::Best);
+        let worst_whole = bond_forces(&bonds, &p, &mut whole);
         let (a, b) = (11, 30);
         let states = SphereStates {
             first: a,
@@ -420,7 +407,7 @@ mod tests {
         };
         // Bonds 11..=28 join spheres 11..=29.
         let mut part = vec![BondForce::default(); b - 1 - a];
-        let worst = bond_forces_here(&bonds[a..b - 1], &states, &mut part, Kernel::Best);
+        let worst = bond_forces_here(&bonds[a..b - 1], &states, &mut part);
         assert_eq!(part[..], whole[a..b - 1]);
         let expected = whole[a..b - 1]
             .iter()
@@ -434,7 +421,7 @@ mod tests {
     fn a_large_relative_rotation_takes_the_exact_rotation_vector() {
         let (bonds, p) = deformed_chain(12);
         let mut out = vec![BondForce::default(); bonds.len()];
-        bond_forces(&bonds, &p, &mut out, Kernel::Best);
+        bond_forces(&bonds, &p, &mut out);
         // Sphere 3 turned by 0.3 rad: bonds 2 and 3 are past the series' range.
         let kin: BondKinematics = p.bond_kinematics(3, 4);
         let exact = bonds[3].force(&kin);

@@ -338,13 +338,12 @@ impl Stepper {
         let bodies = rigid.as_ref().expect("rigid world");
         let drag = *drag;
         let gravity = model.gravity;
-        let pairs = PairRecords {
-            first: &contacts.first,
-            incoming_first: &self.neighbors.incoming_first,
-            incoming_pair: &self.neighbors.incoming_pair,
-            touching: &self.pair_touching,
-            out: &self.pair_out,
-        };
+        let pairs = PairRecords::listed(
+            &contacts.first,
+            &self.neighbors,
+            &self.pair_touching,
+            &self.pair_out,
+        );
         let walls = &self.segments.walls;
         let none = WallRecord::default();
         // Drag acted on the velocities of the evaluation, not on those after the last kick
