@@ -1,8 +1,10 @@
 //! Analysis of stored states and force curves (paper sections II–III): strength statistics,
 //! entanglement from nets, entanglement rates and force chains.
 
+pub mod bed;
 mod collected;
 pub mod commands;
+pub mod compare;
 pub mod entanglement;
 pub mod figures;
 pub mod fits;

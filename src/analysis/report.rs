@@ -40,7 +40,7 @@ pub fn analyze_with(dir: &Path, reciprocal: bool) -> anyhow::Result<PathBuf> {
 }
 
 /// ⟨T⟩ with both net kinds: [half-U, per-leg].
-fn mean_t_both(s: &StateFile, o: &AnalysisOptions) -> [f64; 2] {
+pub(super) fn mean_t_both(s: &StateFile, o: &AnalysisOptions) -> [f64; 2] {
     let t = |k| mean_count(&partners_with(&s.world, k, o.reciprocal));
     [t(NetKind::HalfU), t(NetKind::PerLeg)]
 }
@@ -52,7 +52,7 @@ fn pick(t: [f64; 2], kind: NetKind) -> f64 {
     }
 }
 
-fn series<'a>(s: &'a StateFile, group: &str) -> Option<&'a Series> {
+pub(super) fn series<'a>(s: &'a StateFile, group: &str) -> Option<&'a Series> {
     s.series.iter().find(|x| x.group == group)
 }
 
@@ -69,6 +69,15 @@ fn staple_weight(s: &StateFile) -> f64 {
     }
     let mass: f64 = w.staples.spheres(0).map(|i| w.particles.mass[i]).sum();
     mass * w.model.gravity.norm()
+}
+
+/// The strength rule of `o` for a pull stored in `s` (its floor in that state's staple weights).
+pub(super) fn peak_rule(s: &StateFile, o: &AnalysisOptions) -> PeakRule {
+    PeakRule {
+        drop: o.peak_drop,
+        floor_force: o.floor_weights * staple_weight(s),
+        ..PeakRule::default()
+    }
 }
 
 /// Rates of `track` over (`prev`, `to`]; NaN without a record or a previous stored state.
@@ -187,11 +196,7 @@ fn pull_rows(chain: &Path, o: &AnalysisOptions, c: &mut Collected) -> anyhow::Re
             key.clone(),
             w.model.youngs_modulus * w.model.reference_staple.crown_length.powi(2),
         );
-        let rule = PeakRule {
-            drop: o.peak_drop,
-            floor_force: o.floor_weights * staple_weight(&s),
-            ..PeakRule::default()
-        };
+        let rule = peak_rule(&s, o);
         // A pull without a strength value still has its row (0 peaks), so it is seen.
         c.pooled.entry(key.clone()).or_default();
         if let Some(g) = series(&s, "pull") {

@@ -394,6 +394,19 @@ mod tests {
                 let flexible = stage(StapleModel::Flexible).build(Model::paper()).unwrap();
                 let rigid = stage(StapleModel::Rigid).build(Model::paper()).unwrap();
                 assert!(rigid.rigid.is_some() && flexible.rigid.is_none());
+                // Bit for bit, the rigid start is the flexible one frozen: the placement does
+                // not depend on the model.
+                let mut frozen = stage(StapleModel::Flexible).build(Model::paper()).unwrap();
+                frozen.set_staple_model(StapleModel::Rigid);
+                assert_eq!(frozen.particles.position, rigid.particles.position);
+                assert_eq!(frozen.particles.velocity, rigid.particles.velocity);
+                let (fb, rb) = (
+                    frozen.rigid.as_ref().unwrap(),
+                    rigid.rigid.as_ref().unwrap(),
+                );
+                assert_eq!(fb.position, rb.position);
+                assert_eq!(fb.orientation, rb.orientation);
+                assert_eq!(frozen.dt.to_bits(), rigid.dt.to_bits());
                 let (f, r) = (&flexible.particles, &rigid.particles);
                 assert_eq!(flexible.staples, rigid.staples);
                 assert_eq!(f.len(), r.len());

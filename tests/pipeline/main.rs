@@ -3,6 +3,7 @@
 mod bad_input;
 mod branching;
 mod common;
+mod compare;
 mod damaged;
 mod grid_axis;
 mod interrupt;

@@ -105,6 +105,27 @@ pub enum Command {
         #[arg(long, default_value_t = tangle::analysis::peaks::FLOOR_STAPLE_WEIGHTS)]
         floor_weights: f64,
     },
+    /// Compares two run folders of one grid state by state, paired by (θ, seed, N): bed
+    /// height, packing, contacts, ⟨T⟩ (both nets) and the pulls' strengths, with 95 % intervals
+    /// of the per-seed differences; writes compare.csv and compare.md.
+    Compare {
+        /// The reference run folder (e.g. ../runs/paired100_flexible).
+        reference: PathBuf,
+        /// The run folder compared with it (e.g. ../runs/paired100_rigid).
+        other: PathBuf,
+        /// Name of the reference in the tables.
+        #[arg(long, default_value = "reference")]
+        reference_label: String,
+        /// Name of the other run in the tables.
+        #[arg(long, default_value = "other")]
+        other_label: String,
+        /// Output folder (default: `<other>/compare`).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Count one-way engagement instead of the paper's reciprocal one.
+        #[arg(long)]
+        one_way: bool,
+    },
     /// Force peaks of one curve (CSV with `extension_ratio,force_N`): a line per peak, then
     /// `peaks: K`.
     Peaks {

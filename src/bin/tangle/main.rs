@@ -350,6 +350,32 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 .map_err(|e| BadInput(e.to_string()))?;
             print!("{report}");
         }
+        Command::Compare {
+            reference,
+            other,
+            reference_label,
+            other_label,
+            out,
+            one_way,
+        } => {
+            for d in [&reference, &other] {
+                if !d.is_dir() {
+                    return Err(BadInput(format!("{}: no such run folder", d.display())).into());
+                }
+            }
+            let out = out.unwrap_or_else(|| other.join("compare"));
+            let options = tangle::analysis::report::AnalysisOptions {
+                reciprocal: !one_way,
+                ..Default::default()
+            };
+            let md = tangle::analysis::compare::compare_runs(
+                [(&reference, &reference_label), (&other, &other_label)],
+                &out,
+                &options,
+            )?;
+            println!("{md}");
+            println!("wrote {}/compare.csv and compare.md", out.display());
+        }
         Command::Analyze {
             dir,
             one_way,
