@@ -40,10 +40,23 @@ pub struct ModelParams {
     /// afford a larger fraction (measured in `docs/accuracy/`). Left out when unset.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub rigid_time_step_fraction: Option<f64>,
+    /// Factor on the bonds' axial and shear springs (1: the paper's wire). A stiff mode a
+    /// quasi-static pull does not need: with `rotational_inertia_scale` it raises the bond
+    /// limit of the step (`src/stiff_modes.rs`). Left out of the stored configuration at 1.
+    #[serde(skip_serializing_if = "is_one")]
+    pub bond_axial_shear_scale: f64,
+    /// Factor on the spheres' rotational inertia 0.4·m·r² (1: solid spheres). Left out of the
+    /// stored configuration at 1.
+    #[serde(skip_serializing_if = "is_one")]
+    pub rotational_inertia_scale: f64,
 }
 
 fn is_default_time_step_fraction(f: &f64) -> bool {
     *f == DEFAULT_SAFETY
+}
+
+fn is_one(f: &f64) -> bool {
+    *f == 1.0
 }
 
 impl Default for ModelParams {
@@ -59,6 +72,8 @@ impl Default for ModelParams {
             bond_damping_ratio: 0.1,
             time_step_fraction: DEFAULT_SAFETY,
             rigid_time_step_fraction: None,
+            bond_axial_shear_scale: 1.0,
+            rotational_inertia_scale: 1.0,
         }
     }
 }
@@ -89,7 +104,7 @@ impl ModelParams {
     /// Checks every field's range.
     pub fn validate(&self) -> Result<(), ModelError> {
         let rigid = self.time_step_fraction_for(crate::rigid::StapleModel::Rigid);
-        let checks: [(&'static str, f64, bool, &'static str); 10] = [
+        let checks: [(&'static str, f64, bool, &'static str); 12] = [
             (
                 "rigid_time_step_fraction",
                 rigid,
@@ -134,6 +149,18 @@ impl ModelParams {
                 self.bond_damping_ratio,
                 self.bond_damping_ratio >= 0.0,
                 ">= 0",
+            ),
+            (
+                "bond_axial_shear_scale",
+                self.bond_axial_shear_scale,
+                self.bond_axial_shear_scale > 0.0 && self.bond_axial_shear_scale <= 1.0,
+                "(0, 1] (1 is the paper's wire)",
+            ),
+            (
+                "rotational_inertia_scale",
+                self.rotational_inertia_scale,
+                self.rotational_inertia_scale >= 1.0 && self.rotational_inertia_scale <= 1e4,
+                "[1, 1e4] (1 is a solid sphere)",
             ),
         ];
         for (field, value, ok, allowed) in checks {
@@ -205,7 +232,16 @@ impl Model {
 
     /// Bond springs for a wire of diameter `d` with spheres `s` apart (m).
     pub fn bond_stiffness(&self, d: f64, s: f64) -> BondStiffness {
-        BondStiffness::for_wire(self.youngs_modulus, self.shear_modulus, d, s)
+        let mut k = BondStiffness::for_wire(self.youngs_modulus, self.shear_modulus, d, s);
+        k.axial *= self.params.bond_axial_shear_scale;
+        k.shear *= self.params.bond_axial_shear_scale;
+        k
+    }
+
+    /// Rotational inertia of a sphere of `mass` (kg) and `radius` (m), kg·m²: a solid
+    /// sphere's 0.4·m·r² times `rotational_inertia_scale`.
+    pub fn sphere_inertia(&self, mass: f64, radius: f64) -> f64 {
+        0.4 * mass * radius * radius * self.params.rotational_inertia_scale
     }
 }
 

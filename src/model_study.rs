@@ -50,6 +50,8 @@ pub struct ChainResult {
     pub wall_s: [f64; 3],
     /// Steps of pluviation, vibration and pull.
     pub steps: [u64; 3],
+    /// Largest |axial bond strain| of the chain's flexible stages (0 if none was flexible).
+    pub max_bond_strain: f64,
 }
 
 impl ChainResult {
@@ -104,6 +106,7 @@ pub fn run_chain(
         peak_force: force.iter().copied().fold(0.0, f64::max),
         wall_s: [done[0].wall_s, done[1].wall_s, done[2].wall_s],
         steps: [done[0].steps, done[1].steps, done[2].steps],
+        max_bond_strain: world.max_bond_strain,
     })
 }
 
@@ -145,12 +148,12 @@ pub struct StudyConfig {
 }
 
 /// Header of [`csv_row`]'s table after its first column (the configuration's label).
-pub const CSV_COLUMNS: &str = "seed,packing_fraction,mean_T,peaks,mean_ln_strength,peak_force_N,wall_pluviation_s,wall_vibration_s,wall_pull_s,steps_pluviation,steps_vibration,steps_pull\n";
+pub const CSV_COLUMNS: &str = "seed,packing_fraction,mean_T,peaks,mean_ln_strength,peak_force_N,wall_pluviation_s,wall_vibration_s,wall_pull_s,steps_pluviation,steps_vibration,steps_pull,max_bond_strain\n";
 
 /// One CSV row (with newline) of chain `r` of configuration `label`.
 pub fn csv_row(label: &str, r: &ChainResult) -> String {
     format!(
-        "{label},{},{:.6},{:.6},{},{:.6},{:.6e},{:.3},{:.3},{:.3},{},{},{}\n",
+        "{label},{},{:.6},{:.6},{},{:.6},{:.6e},{:.3},{:.3},{:.3},{},{},{},{:.4e}\n",
         r.seed,
         r.packing_fraction,
         r.mean_t,
@@ -162,14 +165,15 @@ pub fn csv_row(label: &str, r: &ChainResult) -> String {
         r.wall_s[2],
         r.steps[0],
         r.steps[1],
-        r.steps[2]
+        r.steps[2],
+        r.max_bond_strain
     )
 }
 
 /// One terminal line on chain `r` of configuration `label`.
 pub fn summary_line(label: &str, r: &ChainResult) -> String {
     format!(
-        "{label} seed {}: packing {:.4}, <T> {:.3}, {} peaks, <ln F> {:.3}, wall {:.1}/{:.1}/{:.1} s",
+        "{label} seed {}: packing {:.4}, <T> {:.3}, {} peaks, <ln F> {:.3}, wall {:.1}/{:.1}/{:.1} s, largest bond strain {:.2e}",
         r.seed,
         r.packing_fraction,
         r.mean_t,
@@ -177,7 +181,8 @@ pub fn summary_line(label: &str, r: &ChainResult) -> String {
         r.mean_ln_strength(),
         r.wall_s[0],
         r.wall_s[1],
-        r.wall_s[2]
+        r.wall_s[2],
+        r.max_bond_strain
     )
 }
 
@@ -216,7 +221,7 @@ pub fn run_study(
 /// The observables of a study's tables: name and value per chain.
 type Observable = (&'static str, fn(&ChainResult) -> f64);
 
-const OBSERVABLES: [Observable; 5] = [
+const OBSERVABLES: [Observable; 6] = [
     ("packing fraction after pluviation", |r| r.packing_fraction),
     ("⟨T⟩ after the vibration", |r| r.mean_t),
     ("⟨ln F_s⟩ of the pull (F in N)", |r| {
@@ -224,6 +229,7 @@ const OBSERVABLES: [Observable; 5] = [
     }),
     ("largest pull force (mN)", |r| 1e3 * r.peak_force),
     ("peaks per pull", |r| r.strengths.len() as f64),
+    ("largest bond strain (%)", |r| 100.0 * r.max_bond_strain),
 ];
 
 /// Markdown tables of a study: each observable's mean ± 95 % half-width per configuration,
@@ -362,6 +368,7 @@ mod tests {
             peak_force: 2e-3,
             wall_s: [wall, 2.0 * wall, 3.0 * wall],
             steps: [10, 20, 30],
+            max_bond_strain: 1e-3,
         }
     }
 

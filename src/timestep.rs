@@ -61,7 +61,7 @@ pub fn staple_max_omega_squared(model: &Model, shape: &StapleShape) -> f64 {
     }
     let mass = g.wire_mass(model.params.density) / n as f64;
     let r = 0.5 * g.sphere_diameter;
-    let inertia = 0.4 * mass * r * r;
+    let inertia = model.sphere_inertia(mass, r);
     let rest: Vec<Vector3<f64>> = shape.sphere_positions.clone();
     let identity = UnitQuaternion::identity();
     let kin_at =

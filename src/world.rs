@@ -174,7 +174,7 @@ impl World {
         p.angular_velocity.push(angular_velocity);
         p.radius.push(radius);
         p.mass.push(mass);
-        p.inertia.push(0.4 * mass * radius * radius);
+        p.inertia.push(self.model.sphere_inertia(mass, radius));
         p.staple.push(staple);
         p.frozen.push(false);
         p.external_force.push(Vector3::zeros());
@@ -226,8 +226,8 @@ impl World {
             let (i, j) = (base + k, base + k + 1);
             let stiffness = self.model.bond_stiffness(g.sphere_diameter, len);
             let p = &self.particles;
-            let m_star = p.mass[i] * p.mass[j] / (p.mass[i] + p.mass[j]);
-            let i_star = p.inertia[i] * p.inertia[j] / (p.inertia[i] + p.inertia[j]);
+            let m_star = crate::bond::reduced(p.mass[i], p.mass[j]);
+            let i_star = crate::bond::reduced(p.inertia[i], p.inertia[j]);
             let damping = stiffness.damping(self.model.params.bond_damping_ratio, m_star, i_star);
             let kin = p.bond_kinematics(i, j);
             self.bonds

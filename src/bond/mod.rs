@@ -4,4 +4,4 @@ pub mod lanes;
 pub mod rotational;
 
 pub use lanes::{SphereStates, bond_forces, bond_forces_here};
-pub use rotational::{Bond, BondForce, BondKinematics, BondStiffness};
+pub use rotational::{Bond, BondForce, BondKinematics, BondStiffness, reduced};

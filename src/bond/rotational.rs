@@ -38,6 +38,11 @@ pub struct BondStiffness {
     pub torsion: f64,
 }
 
+/// The reduced value a·b/(a + b) of a two-sphere mode (masses, or rotational inertias).
+pub fn reduced(a: f64, b: f64) -> f64 {
+    a * b / (a + b)
+}
+
 impl BondStiffness {
     /// The paper's stiffnesses for a wire of diameter `d` (m) between spheres `s` (m) apart.
     pub fn for_wire(youngs_modulus: f64, shear_modulus: f64, d: f64, s: f64) -> Self {

@@ -163,6 +163,27 @@ impl SceneFile {
                 ));
             }
         }
+        let stiff = [
+            self.pull.bond_axial_shear_scale,
+            self.pull.rotational_inertia_scale,
+        ];
+        if stiff.iter().any(Option::is_some) {
+            if self.pull.staple_model == crate::rigid::StapleModel::Rigid {
+                return Err(
+                    "[pull] bond_axial_shear_scale and rotational_inertia_scale soften \
+                            bonds that a rigid pull does not have: remove them or make the pull \
+                            flexible"
+                        .into(),
+                );
+            }
+            crate::ModelParams {
+                bond_axial_shear_scale: stiff[0].unwrap_or(self.model.bond_axial_shear_scale),
+                rotational_inertia_scale: stiff[1].unwrap_or(self.model.rotational_inertia_scale),
+                ..self.model
+            }
+            .validate()
+            .map_err(|e| format!("[pull] {e}"))?;
+        }
         if self.pull.rods_per_end == 0 {
             return Err("[pull] rods_per_end must be at least 1".into());
         }

@@ -57,6 +57,13 @@ pub struct Pull {
         skip_serializing_if = "is_default_track"
     )]
     pub track_every: f64,
+    /// Factor on the bonds' axial and shear springs during the pull (unset: the model's, 1
+    /// by default): a stiff mode a quasi-static pull does not need (`src/stiff_modes.rs`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bond_axial_shear_scale: Option<f64>,
+    /// Factor on the spheres' rotational inertia during the pull (unset: the model's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rotational_inertia_scale: Option<f64>,
 }
 
 /// Default interval of the pull's entanglement record, u/L.
@@ -89,6 +96,8 @@ impl Default for Pull {
             snapshots: vec![0.5, 1.0, 2.0, 3.0],
             staple_model: StapleModel::Flexible,
             track_every: DEFAULT_TRACK_EXTENSION,
+            bond_axial_shear_scale: None,
+            rotational_inertia_scale: None,
         }
     }
 }
@@ -224,6 +233,14 @@ impl Pull {
         mut on_event: impl FnMut(PullEvent, &World, &PullRecord) -> bool,
     ) -> bool {
         world.set_staple_model(self.staple_model);
+        // A continued pull's world already has them (the call then changes nothing).
+        let params = world.model.params;
+        world.set_stiff_modes(
+            self.bond_axial_shear_scale
+                .unwrap_or(params.bond_axial_shear_scale),
+            self.rotational_inertia_scale
+                .unwrap_or(params.rotational_inertia_scale),
+        );
         let n = self.rods_per_end;
         let x_line = 0.5 * self.container.length - self.inset;
         let separation = 2.0 * x_line;

@@ -36,6 +36,14 @@ fn bad_pipeline_files_exit_2_naming_the_problem() {
         ("bad/unknown_key.toml", "frequncy"),
         ("bad/negative_count.toml", "staples"),
         ("bad/theta_range.toml", "[0, 180]"),
+        (
+            "bad/stiff_modes_range.toml",
+            "[pull] model parameter `bond_axial_shear_scale` = 2",
+        ),
+        (
+            "bad/stiff_modes_rigid_pull.toml",
+            "a rigid pull does not have",
+        ),
         ("bad/does_not_exist.toml", "cannot read"),
     ] {
         let out = temp_dir("bad-out");

@@ -135,9 +135,25 @@ fn the_two_rod_sets_agree_on_a_connected_bundle_at_a_quasi_static_rate() {
 /// the same step (also when it continues right after a snapshot).
 #[test]
 fn a_pull_continued_from_any_sample_ends_bit_identical() {
+    continued_pulls_end_bit_identical(None, None);
+}
+
+/// The same with the pull's stiff modes softened (`src/stiff_modes.rs`): the world carries
+/// them into its samples, so a continued pull keeps the softened bonds and the longer step.
+#[test]
+fn a_pull_with_soft_stiff_modes_continues_bit_identically_at_its_longer_step() {
+    let dt = continued_pulls_end_bit_identical(Some(0.1), Some(10.0));
+    let paper = continued_pulls_end_bit_identical(None, None);
+    assert!(dt / paper > 3.0, "{dt} against {paper}");
+}
+
+/// Runs the pull of the test above and its continuations; returns the pull's step, s.
+fn continued_pulls_end_bit_identical(axial_shear: Option<f64>, inertia: Option<f64>) -> f64 {
     use tangle::stage::pull::{PullEvent, PullRecord};
     let (settled, _) = bed::settled();
     let pull = Pull {
+        bond_axial_shear_scale: axial_shear,
+        rotational_inertia_scale: inertia,
         container: bed::container(),
         relax: Settling {
             fraction: 1e-2,
@@ -200,5 +216,7 @@ fn a_pull_continued_from_any_sample_ends_bit_identical() {
             "from sample {k}: the record differs"
         );
         assert_eq!(rec.max_force_sample, full_rec.max_force_sample);
+        assert_eq!(w.dt, full.dt);
     }
+    full.dt
 }

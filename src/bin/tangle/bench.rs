@@ -75,7 +75,7 @@ pub fn bench(which: BenchCommand) -> anyhow::Result<()> {
         BenchCommand::Accuracy {
             reference,
             out,
-            knob: knob @ (Knob::Stiffness | Knob::Spacing),
+            knob: knob @ (Knob::Stiffness | Knob::Spacing | Knob::StiffModes),
             values,
             ..
         } => {
@@ -168,7 +168,7 @@ pub fn bench(which: BenchCommand) -> anyhow::Result<()> {
                 println!("{}", summary_line(&c.label, r));
                 csv.push_str(&csv_row(&c.label, r));
             })?;
-            std::fs::write(out.join("rigid_vs_flexible.csv"), &csv)?;
+            std::fs::write(out.join("models.csv"), &csv)?;
             let names: Vec<String> = configs.iter().map(|c| c.label.clone()).collect();
             let md = format!(
                 "# Rigid against flexible staples\n\n`tangle bench models --pipeline {} --theta {theta} --seeds {} --cycles {cycles}`: \
@@ -180,9 +180,9 @@ pub fn bench(which: BenchCommand) -> anyhow::Result<()> {
                 names[0],
                 summary_tables(&names, &results)
             );
-            std::fs::write(out.join("rigid_vs_flexible.md"), &md)?;
+            std::fs::write(out.join("models.md"), &md)?;
             println!("{md}");
-            println!("wrote {}/rigid_vs_flexible.csv and .md", out.display());
+            println!("wrote {}/models.csv and .md", out.display());
         }
         BenchCommand::Seeds {
             knob,
@@ -198,6 +198,7 @@ pub fn bench(which: BenchCommand) -> anyhow::Result<()> {
                 t.elapsed().as_secs_f64()
             );
         }
+        BenchCommand::Pull(args) => crate::bench_pull::run(&args)?,
         BenchCommand::Speed {
             scene,
             staples,
@@ -375,6 +376,7 @@ fn seed_study(knob: Knob, values: &[f64], study: &StudyArgs) -> anyhow::Result<(
         Knob::RigidPath => ("rigid_path", "rigid-path", &[0.0, 1.0]),
         Knob::Stiffness => ("stiffness", "stiffness", &[1e8, 3e7, 1e7]),
         Knob::Spacing => ("spacing", "spacing", &[0.375e-3, 0.45e-3, 0.55e-3]),
+        Knob::StiffModes => ("stiff_modes", "stiff-modes", &[1.0, 0.1, 0.03]),
     };
     let values = if values.is_empty() { defaults } else { values };
     if values.len() < 2 {
@@ -413,6 +415,10 @@ fn seed_study(knob: Knob, values: &[f64], study: &StudyArgs) -> anyhow::Result<(
                 Knob::RigidPath => {}
                 Knob::Stiffness => spec.model.stiffness_ratio = v,
                 Knob::Spacing => spec.pluviation.staple.spacing = v,
+                Knob::StiffModes => {
+                    spec.pull.bond_axial_shear_scale = Some(v);
+                    spec.pull.rotational_inertia_scale = Some(1.0 / v);
+                }
             }
             let models = [
                 spec.pluviation.staple_model,
@@ -494,23 +500,15 @@ fn knob_study(knob: Knob, values: &[f64], reference: f64, out: &Path) -> anyhow:
     use tangle::accuracy::{hooked_pull, hooked_pull_with, row};
     use tangle::geometry::StapleGeometry;
     use tangle::{ModelParams, units::PAPER_STIFFNESS_RATIO};
+    let or =
+        |given: &[f64], default: &[f64]| if given.is_empty() { default } else { given }.to_vec();
     let (name, values): (&str, Vec<f64>) = match knob {
         Knob::Stiffness => (
             "stiffness",
-            if values.is_empty() {
-                vec![1e6, 1e7, 3e7, PAPER_STIFFNESS_RATIO]
-            } else {
-                values.to_vec()
-            },
+            or(values, &[1e6, 1e7, 3e7, PAPER_STIFFNESS_RATIO]),
         ),
-        _ => (
-            "spacing",
-            if values.is_empty() {
-                vec![0.3e-3, 0.375e-3, 0.45e-3]
-            } else {
-                values.to_vec()
-            },
-        ),
+        Knob::StiffModes => ("stiff_modes", or(values, &[1.0, 0.3, 0.1, 0.03, 0.01])),
+        _ => ("spacing", or(values, &[0.3e-3, 0.375e-3, 0.45e-3])),
     };
     std::fs::create_dir_all(out)?;
     let r = hooked_pull(StapleModel::Flexible, reference)?;
@@ -528,6 +526,10 @@ fn knob_study(knob: Knob, values: &[f64], reference: f64, out: &Path) -> anyhow:
         let mut geometry = StapleGeometry::default();
         match knob {
             Knob::Stiffness => params.stiffness_ratio = v,
+            Knob::StiffModes => {
+                params.bond_axial_shear_scale = v;
+                params.rotational_inertia_scale = 1.0 / v;
+            }
             _ => geometry.spacing = v,
         }
         let (fields, point, text) = row(

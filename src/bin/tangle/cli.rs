@@ -274,6 +274,9 @@ pub enum BenchCommand {
         #[arg(long, value_enum, default_value_t = StapleModel::Flexible)]
         model: StapleModel,
     },
+    /// Times a short stretch of a pull on a settled bundle; the last lines are `wall s per
+    /// unit u/L: X` and `steps per unit u/L: Y`.
+    Pull(PullArgs),
     /// Times the step loop on a benchmark scene; the last line is `sphere-steps/s: <number>`.
     Speed {
         /// Scene to run.
@@ -321,7 +324,38 @@ pub enum BenchCommand {
     },
 }
 
-/// What a study over seeds runs: `bench models` (rigid_vs_flexible.csv, .md) and `bench seeds`
+/// What `tangle bench pull` pulls and how.
+#[derive(Debug, clap::Args)]
+pub struct PullArgs {
+    /// Staples of the bundle (a rigid pluviation in the paper's box, settled first).
+    #[arg(long, default_value_t = 100)]
+    pub staples: usize,
+    /// Crown–leg angle of the pluviated bundle, degrees.
+    #[arg(long, default_value_t = 90.0)]
+    pub theta: f64,
+    /// Random seed of the placement.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Pull this stored bed instead (e.g. a pipeline's pluviation.h5 or vibration_N*.h5, whose
+    /// box it takes); `--staples`, `--theta` and `--seed` are then ignored.
+    #[arg(long)]
+    pub state: Option<PathBuf>,
+    /// Staple model of the pull.
+    #[arg(long, value_enum, default_value_t = StapleModel::Flexible)]
+    pub model: StapleModel,
+    /// Timed stretch of the pull proper, u/L.
+    #[arg(long, default_value_t = 0.002)]
+    pub until: f64,
+    /// Stiff modes of the pull, s: bonds' axial and shear springs × s, rotational inertia × 1/s
+    /// (1: the paper's).
+    #[arg(long, default_value_t = 1.0)]
+    pub stiff_modes: f64,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+}
+
+/// What a study over seeds runs: `bench models` (models.csv, .md) and `bench seeds`
 /// (seeds_<knob>.csv, .md, .png, .svg).
 #[derive(Debug, clap::Args)]
 pub struct StudyArgs {
@@ -355,4 +389,7 @@ pub enum Knob {
     Stiffness,
     /// Sphere spacing along the wire.
     Spacing,
+    /// Stiff modes of the pull, s: bonds' axial and shear springs × s, spheres' rotational
+    /// inertia × 1/s (`src/stiff_modes.rs`; the hooked pair takes them for its whole run).
+    StiffModes,
 }

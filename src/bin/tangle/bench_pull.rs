@@ -1,0 +1,51 @@
+//! `tangle bench pull`: the cost of a unit of u/L (`tangle::pull_bench`).
+
+use crate::cli::PullArgs;
+use tangle::pull_bench::{PullBench, settled_bed, time_pull};
+
+/// Runs `tangle bench pull` and prints its figures, the two the issue asks for last.
+pub fn run(a: &PullArgs) -> anyhow::Result<()> {
+    if let Some(t) = a.threads {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(t)
+            .build_global()?;
+    }
+    let t = std::time::Instant::now();
+    let (world, container) = match &a.state {
+        Some(path) => {
+            let s = tangle::checkpoint::read_state(path)?;
+            let config: serde_json::Value =
+                serde_json::from_str(&s.meta.config).unwrap_or_default();
+            let container = serde_json::from_value(config["pluviation"]["container"].clone())
+                .map_err(|_| {
+                    anyhow::anyhow!(
+                        "{}: the stored configuration has no pluviation.container",
+                        path.display()
+                    )
+                })?;
+            (s.world, container)
+        }
+        None => settled_bed(a.staples, a.theta, a.seed)?,
+    };
+    println!(
+        "bed: {} spheres, ready in {:.1} s",
+        world.particles.len(),
+        t.elapsed().as_secs_f64()
+    );
+    let r = time_pull(
+        world,
+        container,
+        &PullBench {
+            model: a.model,
+            until: a.until,
+            stiff_modes: a.stiff_modes,
+        },
+    )?;
+    println!(
+        "{:?} pull, stiff modes {}: dt {:.3e} s, largest force {:.3e} N and bond strain {:.2e} over u/L = {}",
+        a.model, a.stiff_modes, r.dt, r.max_force, r.max_bond_strain, a.until
+    );
+    println!("steps per unit u/L: {:.4e}", r.steps_per_unit);
+    println!("wall s per unit u/L: {:.4e}", r.wall_per_unit);
+    Ok(())
+}

@@ -1,0 +1,118 @@
+//! `tangle bench pull`: what a unit of u/L costs. A bundle (a stored bed, or a rigid pluviation
+//! settled here) is pulled for a short stretch at the quasi-static speed and the pull proper is
+//! timed from its first sample to its last, so the relaxations before it (which a real pull
+//! runs once) do not enter; the time per unit u/L is that stretch's, extrapolated.
+
+use crate::rigid::StapleModel;
+use crate::scene::Container;
+use crate::stage::pull::PullEvent;
+use crate::stage::{Pluviation, Pull, PullRecord, Settling};
+use crate::{Model, World};
+use std::time::Instant;
+
+/// What to pull and how.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PullBench {
+    /// Staple model of the pull.
+    pub model: StapleModel,
+    /// Timed stretch of the pull proper, u/L.
+    pub until: f64,
+    /// Stiff modes of the pull, s: bonds' axial and shear springs × s, rotational inertia × 1/s
+    /// (1: the paper's; flexible pulls only).
+    pub stiff_modes: f64,
+}
+
+/// What one timed pull gave.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PullTiming {
+    /// Spheres pulled.
+    pub spheres: usize,
+    /// Time step of the pull, s.
+    pub dt: f64,
+    /// Steps per unit u/L.
+    pub steps_per_unit: f64,
+    /// Wall seconds per unit u/L of the pull proper.
+    pub wall_per_unit: f64,
+    /// Largest bundle force in the timed stretch, N.
+    pub max_force: f64,
+    /// Largest |axial bond strain| the pull reached.
+    pub max_bond_strain: f64,
+}
+
+/// A bed of `staples` paper staples of crown–leg angle `theta_deg` pluviated rigid into the
+/// paper's box and settled (the pipelines' first stage), and that box.
+pub fn settled_bed(
+    staples: usize,
+    theta_deg: f64,
+    seed: u64,
+) -> anyhow::Result<(World, Container)> {
+    let mut stage = Pluviation {
+        staples,
+        seed,
+        staple_model: StapleModel::Rigid,
+        ..Default::default()
+    };
+    stage.staple.theta_deg = theta_deg;
+    let mut world = stage.build(Model::paper())?;
+    stage.settle(&mut world)?;
+    Ok((world, stage.container))
+}
+
+/// Pulls `world` (a bed at rest in `container`) as `bench` says and times the pull proper.
+pub fn time_pull(
+    mut world: World,
+    container: Container,
+    bench: &PullBench,
+) -> anyhow::Result<PullTiming> {
+    anyhow::ensure!(
+        bench.until > 0.0 && bench.until.is_finite(),
+        "--until = {} must be a positive u/L",
+        bench.until
+    );
+    let soft = (bench.stiff_modes != 1.0).then_some(bench.stiff_modes);
+    anyhow::ensure!(
+        soft.is_none() || bench.model == StapleModel::Flexible,
+        "--stiff-modes softens bonds, which a rigid pull does not have"
+    );
+    let pull = Pull {
+        container,
+        // Short relaxations: the bed is already at rest, and they are not timed.
+        relax: Settling {
+            max_time: 2e-3,
+            ..Settling::default()
+        },
+        max_extension_ratio: bench.until,
+        sample_every: bench.until / 4.0,
+        snapshots: Vec::new(),
+        staple_model: bench.model,
+        track_every: 0.0,
+        bond_axial_shear_scale: soft,
+        rotational_inertia_scale: soft.map(|s| 1.0 / s),
+        ..Pull::default()
+    };
+    let mut rec = PullRecord::default();
+    let mut marks: Vec<(Instant, f64, u64)> = Vec::new();
+    pull.run_resumable(&mut world, &mut rec, |event, w, r| {
+        if let PullEvent::Sample(_) = event {
+            let u = r.extension_ratio.last().copied().unwrap_or(0.0);
+            marks.push((Instant::now(), u, w.step));
+        }
+        true
+    });
+    if let Some(f) = rec.failure {
+        anyhow::bail!("the pull failed: {f}");
+    }
+    let (Some(first), Some(last)) = (marks.first(), marks.last()) else {
+        anyhow::bail!("the pull recorded no samples");
+    };
+    let span = last.1 - first.1;
+    anyhow::ensure!(span > 0.0, "the timed stretch covered no extension");
+    Ok(PullTiming {
+        spheres: world.particles.len(),
+        dt: world.dt,
+        steps_per_unit: (last.2 - first.2) as f64 / span,
+        wall_per_unit: last.0.duration_since(first.0).as_secs_f64() / span,
+        max_force: rec.force.iter().copied().fold(0.0, f64::max),
+        max_bond_strain: world.max_bond_strain,
+    })
+}
