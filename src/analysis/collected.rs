@@ -26,6 +26,9 @@ pub(super) struct Collected {
     pub(super) el2: BTreeMap<(String, u64), f64>,
     /// (θ, N) → ⟨T⟩ per seed, both nets, after vibration.
     pub(super) t_by_config: BTreeMap<(String, u64), Vec<[f64; 2]>>,
+    /// (θ, N) → ⟨T⟩ per seed, both nets, at the pull's start (its u/L = 0 snapshot: the bed at
+    /// rest after N cycles), where the pipeline keeps one.
+    pub(super) t_at_rest: BTreeMap<(String, u64), Vec<[f64; 2]>>,
     pub(super) force_curves: BTreeMap<String, Vec<Curve>>,
     /// label → (θ, rows of (N, ⟨T⟩, formed, lost, net)).
     pub(super) t_vs_n: BTreeMap<String, (String, Vec<[f64; 5]>)>,

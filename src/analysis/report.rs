@@ -261,6 +261,9 @@ fn pull_rows(chain: &Path, o: &AnalysisOptions, c: &mut Collected) -> anyhow::Re
         for snap in &snaps {
             let t = mean_t_both(snap, o);
             let u = snap.meta.extension_ratio;
+            if u == 0.0 {
+                c.t_at_rest.entry(key.clone()).or_default().push(t);
+            }
             let interval = track.as_ref().map_or(f64::NAN, |t| t.interval);
             let r = window_rates(track.as_ref(), prev, u);
             writeln!(

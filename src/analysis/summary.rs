@@ -109,18 +109,32 @@ pub(super) fn summary_text(
         "\n## Entanglement after vibration\n\n⟨T⟩ per staple ({} engagement), mean over seeds, with both \
          net definitions (`src/analysis/entanglement.rs`): half-U (the U split at the crown's midpoint, \
          closed at each tip's depth) and per-leg (closed by the line from the tip to the crown's \
-         midpoint).\n\n| θ (°) | N | seeds | ⟨T⟩ half-U | ⟨T⟩ per-leg |\n|---|---|---|---|---|\n",
+         midpoint). The stored vibration state at a whole cycle is the bed in motion (the box \
+         moves up at full speed; at Γ ≈ 4 the bed is in the air); where the pull keeps a snapshot \
+         at u/L = 0 (`[pull] snapshots = [0.0, …]`), the last columns are the bed at rest after \
+         the N cycles, relaxed with the rods in, as the paper counts it.\n\n\
+         | θ (°) | N | seeds | ⟨T⟩ half-U | ⟨T⟩ per-leg | at rest: seeds | half-U | per-leg |\n\
+         |---|---|---|---|---|---|---|---|\n",
         if o.reciprocal { "reciprocal" } else { "one-way" }
     ));
-    for ((theta, n), ts) in &c.t_by_config {
+    let means = |ts: &[[f64; 2]]| {
         let m = ts.len() as f64;
         let (a, b) = ts.iter().fold((0.0, 0.0), |(a, b), t| (a + t[0], b + t[1]));
+        (ts.len(), a / m, b / m)
+    };
+    for (key, ts) in &c.t_by_config {
+        let (k, a, b) = means(ts);
+        let rest = match c.t_at_rest.get(key) {
+            Some(r) => {
+                let (k, a, b) = means(r);
+                format!("{k} | {a:.3} | {b:.3}")
+            }
+            None => "0 | — | —".into(),
+        };
         writeln!(
             s,
-            "| {theta} | {n} | {} | {:.3} | {:.3} |",
-            ts.len(),
-            a / m,
-            b / m
+            "| {} | {} | {k} | {a:.3} | {b:.3} | {rest} |",
+            key.0, key.1
         )?;
     }
     s.push_str(

@@ -64,6 +64,20 @@ fn is_done(g: &JobGraph, j: usize) -> bool {
                 .is_some_and(valid))
 }
 
+/// Whether job `j` may start before its input job has completed: a pull needs only the
+/// vibration state at its N, which a vibration still on its way to a larger N has already
+/// written (a stored state is final: written whole, then renamed into place).
+fn input_stored(g: &JobGraph, j: usize) -> bool {
+    let StageKey::Pull { cycles } = g.jobs[j].stage else {
+        return false;
+    };
+    let c = &g.chains[g.jobs[j].chain];
+    matches!(
+        probe(&c.vibration_file(cycles), &c.vibration_hash()),
+        FileStatus::Valid(_)
+    )
+}
+
 /// The state of every job of `g`: done where its outputs are valid, else pending.
 fn job_states(g: &JobGraph) -> Vec<State> {
     (0..g.jobs.len())
@@ -231,7 +245,9 @@ pub fn run_only(spec: &PipelineSpec, out: &Path, id: &str) -> Result<usize, RunE
         println!("nothing to do: {id} is up to date in {}", out.display());
         return Ok(0);
     }
-    if let Some(&d) = graph.jobs[j].deps.iter().find(|&&d| !is_done(&graph, d)) {
+    if !input_stored(&graph, j)
+        && let Some(&d) = graph.jobs[j].deps.iter().find(|&&d| !is_done(&graph, d))
+    {
         return Err(RunError::Failed(format!(
             "{id}: its input {} has not completed; run that job first",
             graph.id(d)

@@ -28,3 +28,55 @@ fn pull_from_a_branch_equals_pull_from_a_run_that_stopped_there() {
         );
     }
 }
+
+/// A pull needs only the vibration state at its N: `--only …/pull_N0` runs while the vibration
+/// is still on its way to N = 6, and its pull equals that of an uninterrupted whole run.
+#[test]
+fn a_pull_starts_as_soon_as_its_vibration_state_is_stored() {
+    use std::time::{Duration, Instant};
+    let pipeline = input("good/tiny_long.toml");
+    let (whole, parts) = (temp_dir("branch-whole"), temp_dir("branch-parts"));
+    let o = run_states(&pipeline, &whole);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let only = |job: &str| {
+        let mut c = tangle();
+        c.args(["run"])
+            .arg(&pipeline)
+            .arg("--out")
+            .arg(&parts)
+            .args(["--only", job]);
+        c
+    };
+    let o = only("theta090.0_seed1/pluviation").output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let mut vibration = only("theta090.0_seed1/vibration")
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let chain = parts.join("theta090.0_seed1");
+    let t = Instant::now();
+    while !chain.join("vibration_N000000.h5").exists() {
+        assert!(
+            t.elapsed() < Duration::from_secs(60),
+            "vibration never started"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    // The vibration job has not completed (its N = 6 state is not there yet) ...
+    assert!(!chain.join("vibration_N000006.h5").exists());
+    // ... and the pull from N = 0 runs anyway.
+    let o = only("theta090.0_seed1/pull_N0").output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(vibration.wait().unwrap().success());
+    let file = "theta090.0_seed1/pull_N000000.h5";
+    let (a, b) = (dump(&whole.join(file)), dump(&parts.join(file)));
+    assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>());
+    for (name, bits) in &a {
+        assert!(bits == &b[name], "{name} differs from the whole run's");
+    }
+    // A pull whose state is not stored yet still waits for its vibration.
+    let o = only("theta090.0_seed2/pull_N6").output().unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("has not completed"));
+}

@@ -115,6 +115,24 @@ fn two_runs_of_one_grid_compare_paired_by_seed() {
         }
     }
 
+    // The analysis tables ⟨T⟩ at rest from the same snapshots: its mean over the two seeds is
+    // the mean of the comparison's values at the pull's start.
+    let summary = std::fs::read_to_string(flexible.join("analysis/summary.md")).unwrap();
+    for n in [0, 1] {
+        let row = summary
+            .lines()
+            .find(|l| l.starts_with(&format!("| 90 | {n} | 2 |")))
+            .unwrap_or_else(|| panic!("no N = {n} row in\n{summary}"));
+        let cells: Vec<&str> = row.split('|').map(str::trim).collect();
+        assert_eq!(cells[6], "2", "{row}");
+        let at_rest: f64 = cells[7].parse().unwrap();
+        let mean = (1..=2)
+            .map(|seed| value("flexible", seed, n, BED_STAGES[1], "mean_T_half_u"))
+            .sum::<f64>()
+            / 2.0;
+        assert!((at_rest - mean).abs() < 1e-3, "{row}: {mean}");
+    }
+
     // A run against itself differs by nothing, pair by pair; against the other model every
     // (θ, N) has its two pairs.
     let o = AnalysisOptions::default();
