@@ -33,7 +33,6 @@ fn pull_from_a_branch_equals_pull_from_a_run_that_stopped_there() {
 /// is still on its way to N = 6, and its pull equals that of an uninterrupted whole run.
 #[test]
 fn a_pull_starts_as_soon_as_its_vibration_state_is_stored() {
-    use std::time::{Duration, Instant};
     let pipeline = input("good/tiny_long.toml");
     let (whole, parts) = (temp_dir("branch-whole"), temp_dir("branch-parts"));
     let o = run_states(&pipeline, &whole);
@@ -55,14 +54,10 @@ fn a_pull_starts_as_soon_as_its_vibration_state_is_stored() {
         .spawn()
         .unwrap();
     let chain = parts.join("theta090.0_seed1");
-    let t = Instant::now();
-    while !chain.join("vibration_N000000.h5").exists() {
-        assert!(
-            t.elapsed() < Duration::from_secs(60),
-            "vibration never started"
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    wait_for_file(
+        &chain.join("vibration_N000000.h5"),
+        "vibration never started",
+    );
     // The vibration job has not completed (its N = 6 state is not there yet) ...
     assert!(!chain.join("vibration_N000006.h5").exists());
     // ... and the pull from N = 0 runs anyway.

@@ -18,6 +18,15 @@ pub fn temp_dir(name: &str) -> PathBuf {
     d
 }
 
+/// Waits (up to a minute, else fails naming `what`) until `path` exists.
+pub fn wait_for_file(path: &Path, what: &str) {
+    let t = std::time::Instant::now();
+    while !path.exists() {
+        assert!(t.elapsed() < std::time::Duration::from_secs(60), "{what}");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+}
+
 /// Path of a test input.
 pub fn input(rel: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))

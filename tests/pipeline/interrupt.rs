@@ -3,7 +3,7 @@
 //! rerun resumes from it and ends bit-identical to an uninterrupted run.
 
 use crate::common::*;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 #[test]
 fn sigterm_saves_a_checkpoint_and_the_resumed_run_is_bit_identical() {
@@ -28,14 +28,10 @@ fn sigterm_saves_a_checkpoint_and_the_resumed_run_is_bit_identical() {
         .unwrap();
     // Vibration writes the N = 0 state as it starts; stop it 2.5 s (about 2.5 cycles) later.
     let chain = b.join("theta090.0_seed1");
-    let t = Instant::now();
-    while !chain.join("vibration_N000000.h5").exists() {
-        assert!(
-            t.elapsed() < Duration::from_secs(60),
-            "vibration never started"
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    wait_for_file(
+        &chain.join("vibration_N000000.h5"),
+        "vibration never started",
+    );
     std::thread::sleep(Duration::from_millis(2500));
     let pid = child.id().to_string();
     assert!(
