@@ -29,7 +29,10 @@ job() { # model job: to the end
 until_file() { # model job file: until the file exists (or the job ends), then stopped
   [ -e "$R/paired${SIZE}_$1/$3" ] && return
   echo "$(date -u +%FT%TZ) start $1 $2 until $3"
-  run "$1" "$2" & local pid=$!
+  # Started directly (not through `run`, a function: in the background that is a subshell,
+  # and SIGTERM to it would leave tangle running).
+  nice -n 5 "$T" run "pipelines/paired${SIZE}_$1.toml" --out "$R/paired${SIZE}_$1" --only "$2" &
+  local pid=$!
   while kill -0 $pid 2>/dev/null && [ ! -e "$R/paired${SIZE}_$1/$3" ]; do sleep 5; done
   sleep 1; kill -TERM $pid 2>/dev/null; wait $pid
   echo "$(date -u +%FT%TZ) stopped $1 $2 rc=$?"
