@@ -274,6 +274,20 @@ impl World {
         self.boundaries.len() - 1
     }
 
+    /// The weight m·g of the first staple, N (0 without staples): the unit of the strength
+    /// floors.
+    pub fn staple_weight(&self) -> f64 {
+        if self.staples.is_empty() {
+            return 0.0;
+        }
+        let mass: f64 = self
+            .staples
+            .spheres(0)
+            .map(|i| self.particles.mass[i])
+            .sum();
+        mass * self.model.gravity.norm()
+    }
+
     /// Total linear momentum, kg·m/s.
     pub fn linear_momentum(&self) -> Vector3<f64> {
         let p = &self.particles;

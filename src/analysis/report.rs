@@ -61,21 +61,11 @@ fn track_of(s: &StateFile, group: &str, progress: &str) -> Option<EntanglementTr
     EntanglementTrack::from_columns(|n| g.column(n).map(<[f64]>::to_vec), progress)
 }
 
-/// A state's staple weight m·g, N (the absolute floor of the peak rule is a few of them).
-fn staple_weight(s: &StateFile) -> f64 {
-    let w = &s.world;
-    if w.staples.is_empty() {
-        return 0.0;
-    }
-    let mass: f64 = w.staples.spheres(0).map(|i| w.particles.mass[i]).sum();
-    mass * w.model.gravity.norm()
-}
-
 /// The strength rule of `o` for a pull stored in `s` (its floor in that state's staple weights).
 pub(super) fn peak_rule(s: &StateFile, o: &AnalysisOptions) -> PeakRule {
     PeakRule {
         drop: o.peak_drop,
-        floor_force: o.floor_weights * staple_weight(s),
+        floor_force: o.floor_weights * s.world.staple_weight(),
         ..PeakRule::default()
     }
 }

@@ -184,6 +184,13 @@ impl SceneFile {
             .validate()
             .map_err(|e| format!("[pull] {e}"))?;
         }
+        if !(self.pull.parted_floor_weights.is_finite() && self.pull.parted_floor_weights >= 0.0) {
+            return Err(format!(
+                "[pull] parted_floor_weights = {} must be >= 0 staple weights (0 pulls to the end)",
+                self.pull.parted_floor_weights
+            ));
+        }
+        pos("[pull] parted_extension", self.pull.parted_extension)?;
         if self.pull.rods_per_end == 0 {
             return Err("[pull] rods_per_end must be at least 1".into());
         }

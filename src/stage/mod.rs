@@ -3,6 +3,7 @@
 //! run through [`run::drive`] behind the one [`Stage`] trait. No stage knows about files or grids.
 
 pub mod chain;
+pub mod parted;
 pub mod pluviation;
 pub mod pull;
 pub mod record;

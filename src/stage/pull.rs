@@ -64,6 +64,32 @@ pub struct Pull {
     /// Factor on the spheres' rotational inertia during the pull (unset: the model's).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rotational_inertia_scale: Option<f64>,
+    /// Stop once the bundle has parted ([`super::parted`]): its force stayed below this many
+    /// staple weights m·g for `parted_extension` of u/L after reaching it (0: pull to the end).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub parted_floor_weights: f64,
+    /// The stretch of u/L below the floor that makes a bundle parted.
+    #[serde(
+        default = "default_parted_extension",
+        skip_serializing_if = "is_default_parted_extension"
+    )]
+    pub parted_extension: f64,
+}
+
+/// Default stretch of u/L below the floor after which a bundle counts as parted.
+pub const DEFAULT_PARTED_EXTENSION: f64 = 0.25;
+
+fn default_parted_extension() -> f64 {
+    DEFAULT_PARTED_EXTENSION
+}
+
+// Left out of stored configurations at their defaults, so existing job hashes do not change.
+fn is_default_parted_extension(v: &f64) -> bool {
+    *v == DEFAULT_PARTED_EXTENSION
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 /// Default interval of the pull's entanglement record, u/L.
@@ -98,6 +124,8 @@ impl Default for Pull {
             track_every: DEFAULT_TRACK_EXTENSION,
             bond_axial_shear_scale: None,
             rotational_inertia_scale: None,
+            parted_floor_weights: 0.0,
+            parted_extension: DEFAULT_PARTED_EXTENSION,
         }
     }
 }
@@ -339,6 +367,7 @@ impl Pull {
             let right: f64 = -forces[n..].iter().map(|f| f.x).sum::<f64>();
             (left, right)
         };
+        let parted_floor = self.parted_floor_weights * world.staple_weight();
         loop {
             let ratio = (sample as f64 * self.sample_every).min(self.max_extension_ratio);
             let target = t_pull + ratio * separation / (2.0 * v);
@@ -374,7 +403,14 @@ impl Pull {
                 on_event(PullEvent::Snapshot(pending[next_snapshot]), world, rec);
                 next_snapshot += 1;
             }
-            if ratio >= self.max_extension_ratio {
+            let parted = parted_floor > 0.0
+                && super::parted::has_parted(
+                    &rec.force,
+                    &rec.extension_ratio,
+                    parted_floor,
+                    self.parted_extension,
+                );
+            if ratio >= self.max_extension_ratio || parted {
                 on_event(PullEvent::Sample(ratio), world, rec);
                 return true;
             }

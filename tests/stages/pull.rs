@@ -147,13 +147,10 @@ fn a_pull_with_soft_stiff_modes_continues_bit_identically_at_its_longer_step() {
     assert!(dt / paper > 3.0, "{dt} against {paper}");
 }
 
-/// Runs the pull of the test above and its continuations; returns the pull's step, s.
-fn continued_pulls_end_bit_identical(axial_shear: Option<f64>, inertia: Option<f64>) -> f64 {
-    use tangle::stage::pull::{PullEvent, PullRecord};
-    let (settled, _) = bed::settled();
-    let pull = Pull {
-        bond_axial_shear_scale: axial_shear,
-        rotational_inertia_scale: inertia,
+/// A pull of the small bed to u/L = 0.08 at ten times the quasi-static speed, sampled every
+/// 0.01, with short relaxations and snapshots at `snapshots`.
+fn short_pull(snapshots: Vec<f64>) -> Pull {
+    Pull {
         container: bed::container(),
         relax: Settling {
             fraction: 1e-2,
@@ -166,8 +163,19 @@ fn continued_pulls_end_bit_identical(axial_shear: Option<f64>, inertia: Option<f
         speed: 0.037,
         max_extension_ratio: 0.08,
         sample_every: 0.01,
-        snapshots: vec![0.03, 0.05],
+        snapshots,
         ..Default::default()
+    }
+}
+
+/// Runs the pull of the test above and its continuations; returns the pull's step, s.
+fn continued_pulls_end_bit_identical(axial_shear: Option<f64>, inertia: Option<f64>) -> f64 {
+    use tangle::stage::pull::{PullEvent, PullRecord};
+    let (settled, _) = bed::settled();
+    let pull = Pull {
+        bond_axial_shear_scale: axial_shear,
+        rotational_inertia_scale: inertia,
+        ..short_pull(vec![0.03, 0.05])
     };
     let run = |world: &mut tangle::World, rec: &mut PullRecord, keep: bool| {
         let mut samples = Vec::new();
@@ -219,4 +227,47 @@ fn continued_pulls_end_bit_identical(axial_shear: Option<f64>, inertia: Option<f
         assert_eq!(w.dt, full.dt);
     }
     full.dt
+}
+
+/// A pull told to stop once the bundle has parted ends at the first sample where the rule of
+/// `tangle::stage::parted` holds on the record so far, its record that of the full pull up to
+/// there, bit for bit.
+#[test]
+fn a_parted_bundle_stops_the_pull_at_the_rule_s_sample() {
+    use tangle::stage::parted::has_parted;
+    let (settled, _) = bed::settled();
+    let pull = short_pull(vec![]);
+    let full = pull.run(&mut settled.clone(), |_, _| {});
+    // A floor just under one of the recorded forces that a later stretch stays below.
+    let weight = settled.staple_weight();
+    let stretch = 0.02;
+    let first_stop = |weights: f64| {
+        (0..full.force.len()).find(|&k| {
+            has_parted(
+                &full.force[..=k],
+                &full.extension_ratio[..=k],
+                weights * weight,
+                stretch,
+            )
+        })
+    };
+    let (weights, stop) = full
+        .force
+        .iter()
+        .filter(|f| **f > 0.0)
+        .find_map(|f| {
+            let w = 0.999 * f / weight;
+            first_stop(w)
+                .filter(|&k| k + 1 < full.force.len())
+                .map(|k| (w, k))
+        })
+        .unwrap_or_else(|| panic!("the force never falls for {stretch} u/L: {:?}", full.force));
+    let stopped = Pull {
+        parted_floor_weights: weights,
+        parted_extension: stretch,
+        ..pull.clone()
+    }
+    .run(&mut settled.clone(), |_, _| {});
+    assert_eq!(stopped.force, full.force[..=stop]);
+    assert_eq!(stopped.extension_ratio, full.extension_ratio[..=stop]);
 }
