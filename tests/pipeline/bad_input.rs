@@ -168,3 +168,59 @@ fn a_listing_whose_reader_stops_early_ends_quietly() {
     assert!(o.status.success(), "{err}");
     assert!(!err.contains("panicked"), "{err}");
 }
+
+#[test]
+fn bench_pull_prints_its_figures_and_refuses_bad_options() {
+    let o = tangle()
+        .args([
+            "bench",
+            "pull",
+            "--staples",
+            "3",
+            "--until",
+            "0.001",
+            "--threads",
+            "1",
+        ])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{text}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let lines: Vec<&str> = text.lines().collect();
+    let number = |line: &str, head: &str| -> f64 {
+        assert!(line.starts_with(head), "{line}");
+        line[head.len()..].trim().parse().unwrap()
+    };
+    // The paper's step: 0.25 of critical, ~6.8e-7 s, so ~1.1e7 steps per unit u/L at the
+    // quasi-static speed in the paper's box (L = 50 mm, 7.0 mm/s).
+    let steps = number(lines[lines.len() - 2], "steps per unit u/L:");
+    assert!((steps / 1.05e7 - 1.0).abs() < 0.05, "{steps}");
+    assert!(number(lines[lines.len() - 1], "wall s per unit u/L:") > 0.0);
+    for (args, expect) in [
+        (vec!["--until", "0"], "--until = 0"),
+        (vec!["--stiff-modes", "2"], "--stiff-modes = 2"),
+        (
+            vec!["--model", "rigid", "--stiff-modes", "0.5"],
+            "a rigid pull",
+        ),
+        (
+            vec!["--state", "/nonexistent/bed.h5"],
+            "/nonexistent/bed.h5",
+        ),
+    ] {
+        let o = tangle()
+            .args(["bench", "pull"])
+            .args(&args)
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        assert!(
+            String::from_utf8_lossy(&o.stderr).contains(expect),
+            "{args:?}"
+        );
+    }
+}

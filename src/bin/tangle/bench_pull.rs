@@ -1,7 +1,9 @@
 //! `tangle bench pull`: the cost of a unit of u/L (`tangle::pull_bench`).
 
+use crate::BadInput;
 use crate::cli::PullArgs;
 use tangle::pull_bench::{PullBench, settled_bed, time_pull};
+use tangle::rigid::StapleModel;
 
 /// Runs `tangle bench pull` and prints its figures, the two the issue asks for last.
 pub fn run(a: &PullArgs) -> anyhow::Result<()> {
@@ -10,18 +12,35 @@ pub fn run(a: &PullArgs) -> anyhow::Result<()> {
             .num_threads(t)
             .build_global()?;
     }
+    if !(a.until > 0.0 && a.until.is_finite()) {
+        return Err(BadInput(format!("--until = {} must be a positive u/L", a.until)).into());
+    }
+    if !(a.stiff_modes > 0.0 && a.stiff_modes <= 1.0) {
+        return Err(BadInput(format!(
+            "--stiff-modes = {} must lie in (0, 1] (1 is the paper's wire)",
+            a.stiff_modes
+        ))
+        .into());
+    }
+    if a.stiff_modes != 1.0 && a.model == StapleModel::Rigid {
+        return Err(BadInput(
+            "--stiff-modes softens bonds, which a rigid pull does not have: drop it or pull flexible".into(),
+        )
+        .into());
+    }
     let t = std::time::Instant::now();
     let (world, container) = match &a.state {
         Some(path) => {
-            let s = tangle::checkpoint::read_state(path)?;
+            let s = tangle::checkpoint::read_state(path)
+                .map_err(|e| BadInput(format!("--state {}: {e}", path.display())))?;
             let config: serde_json::Value =
                 serde_json::from_str(&s.meta.config).unwrap_or_default();
             let container = serde_json::from_value(config["pluviation"]["container"].clone())
                 .map_err(|_| {
-                    anyhow::anyhow!(
-                        "{}: the stored configuration has no pluviation.container",
+                    BadInput(format!(
+                        "--state {}: its stored configuration has no pluviation.container (a state from `tangle run`?)",
                         path.display()
-                    )
+                    ))
                 })?;
             (s.world, container)
         }
