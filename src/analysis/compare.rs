@@ -204,6 +204,42 @@ impl PairedRow {
     pub fn resolved(&self) -> bool {
         self.paired.0.abs() > self.paired.1
     }
+
+    /// The difference against the seed noise of a grid with this many seeds: the reference's
+    /// 95 % half-width over them (the paper's grid has 3 seeds, as the paired studies do).
+    pub fn against_noise(&self) -> Noise {
+        let (d, h) = self.paired;
+        let noise = self.reference.1;
+        if d.abs() + h < noise {
+            Noise::Below
+        } else if d.abs() - h > noise {
+            Noise::Above
+        } else {
+            Noise::Undecided
+        }
+    }
+}
+
+/// A paired difference set against the seed noise.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Noise {
+    /// Its whole 95 % interval lies inside the noise: the choice does not matter here.
+    Below,
+    /// Its whole interval lies beyond the noise: the choice changes the result.
+    Above,
+    /// The interval straddles the noise: more seeds would tell.
+    Undecided,
+}
+
+impl Noise {
+    /// As the tables write it.
+    pub fn text(self) -> &'static str {
+        match self {
+            Noise::Below => "below",
+            Noise::Above => "**above**",
+            Noise::Undecided => "undecided",
+        }
+    }
 }
 
 /// Paired rows for every (θ, N, observable) both runs measured for at least two seeds.
@@ -273,7 +309,7 @@ pub fn paired_markdown(rows: &[PairedRow], reference: &str, other: &str) -> Stri
         }
         let _ = write!(
             s,
-            "### {title}\n\n| θ (°) | N | seeds | {reference} | {other} | {other} − {reference}, paired | relative | Welch |\n|---|---|---|---|---|---|---|---|\n"
+            "### {title}\n\n| θ (°) | N | seeds | {reference} | {other} | {other} − {reference}, paired | relative | Welch | against the seed noise |\n|---|---|---|---|---|---|---|---|---|\n"
         );
         for r in mine {
             let pm = |(m, h): (f64, f64)| format!("{m:.4} ± {h:.4}");
@@ -289,14 +325,15 @@ pub fn paired_markdown(rows: &[PairedRow], reference: &str, other: &str) -> Stri
             };
             let _ = writeln!(
                 s,
-                "| {} | {} | {} | {} | {} | {paired} | {rel} | {:+.4} ± {:.4} |",
+                "| {} | {} | {} | {} | {} | {paired} | {rel} | {:+.4} ± {:.4} | {} |",
                 r.theta,
                 r.cycles,
                 r.pairs,
                 pm(r.reference),
                 pm(r.other),
                 r.welch.0,
-                r.welch.1
+                r.welch.1,
+                r.against_noise().text()
             );
         }
         s.push('\n');
@@ -396,10 +433,18 @@ mod tests {
         let md = paired_markdown(&rows, "flexible", "rigid");
         assert!(
             md.contains(
-                "| 90 | 0 | 3 | 2.0000 ± 2.4841 | 2.1000 ± 2.4841 | **+0.1000 ± 0.0000** | +5.0 % |"
+                "| 90 | 0 | 3 | 2.0000 ± 2.4841 | 2.1000 ± 2.4841 | **+0.1000 ± 0.0000** | +5.0 % | +0.1000 ± 2.2670 | below |"
             ),
             "{md}"
         );
+        // Against the seed noise (the reference's half-width, 2.48 here).
+        let with = |paired| PairedRow {
+            paired,
+            ..r.clone()
+        };
+        assert_eq!(with((1.0, 1.0)).against_noise(), Noise::Below);
+        assert_eq!(with((-4.0, 1.0)).against_noise(), Noise::Above);
+        assert_eq!(with((2.0, 1.0)).against_noise(), Noise::Undecided);
         let csv = csv_rows("rigid", &b);
         assert_eq!(csv.lines().count(), 4);
         assert!(
