@@ -51,11 +51,8 @@ pub type Measured = BTreeMap<StateKey, BTreeMap<(&'static str, &'static str), f6
 
 /// The box floor of a stored state's pluviation, m², from its stored configuration.
 fn floor_area(s: &StateFile, path: &Path) -> anyhow::Result<f64> {
-    let config: serde_json::Value = serde_json::from_str(&s.meta.config)
-        .map_err(|e| anyhow::anyhow!("{}: stored configuration: {e}", path.display()))?;
-    let c = &config["pluviation"]["container"];
-    match (c["length"].as_f64(), c["width"].as_f64()) {
-        (Some(l), Some(w)) if l > 0.0 && w > 0.0 => Ok(l * w),
+    match crate::pipeline::job::stored_container(&s.meta.config) {
+        Some(c) if c.length > 0.0 && c.width > 0.0 => Ok(c.length * c.width),
         _ => anyhow::bail!(
             "{}: the stored configuration has no pluviation.container length and width",
             path.display()

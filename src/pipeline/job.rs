@@ -42,6 +42,13 @@ pub struct Chain {
     pub dir: PathBuf,
 }
 
+/// The pluviation's box recorded in a stored configuration (a state's `config`, as
+/// [`Chain::config_json`] writes it), if it has one.
+pub fn stored_container(config: &str) -> Option<crate::scene::Container> {
+    let v: serde_json::Value = serde_json::from_str(config).ok()?;
+    serde_json::from_value(v["pluviation"]["container"].clone()).ok()
+}
+
 /// The chain folders (`theta*_seed*`) of a run folder, sorted.
 pub fn chain_dirs(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
     let mut v: Vec<PathBuf> = std::fs::read_dir(dir)?

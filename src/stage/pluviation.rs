@@ -326,47 +326,22 @@ impl Stage for Pluviation {
 }
 
 /// The worst interpenetration between spheres of different staples, if any is deeper than 1 % of
-/// a diameter: (staple a, staple b, surface gap in m). A hash grid keeps it linear in spheres.
+/// a diameter: (staple a, staple b, surface gap in m).
 fn first_overlap(world: &World) -> Option<(usize, usize, f64)> {
     let p = &world.particles;
     let d = 2.0 * p.radius.iter().cloned().fold(0.0, f64::max);
-    if d <= 0.0 {
-        return None;
-    }
-    let cell = |x: &Vector3<f64>| {
-        (
-            (x.x / d).floor() as i64,
-            (x.y / d).floor() as i64,
-            (x.z / d).floor() as i64,
-        )
-    };
-    let mut grid: std::collections::HashMap<(i64, i64, i64), Vec<usize>> = Default::default();
-    for (i, x) in p.position.iter().enumerate() {
-        grid.entry(cell(x)).or_default().push(i);
-    }
-    let mut worst: Option<(usize, usize, f64)> = None;
-    for (i, x) in p.position.iter().enumerate() {
-        let (cx, cy, cz) = cell(x);
-        for dx in -1..=1 {
-            for dy in -1..=1 {
-                for dz in -1..=1 {
-                    let Some(list) = grid.get(&(cx + dx, cy + dy, cz + dz)) else {
-                        continue;
-                    };
-                    for &j in list
-                        .iter()
-                        .filter(|&&j| j > i && p.staple[j] != p.staple[i])
-                    {
-                        let gap = (p.position[j] - x).norm() - p.radius[i] - p.radius[j];
-                        if gap < -0.01 * d && worst.is_none_or(|w| gap < w.2) {
-                            worst = Some((p.staple[i] as usize, p.staple[j] as usize, gap));
-                        }
-                    }
-                }
-            }
-        }
-    }
-    worst
+    crate::geometry::touching::touching_pairs(&p.position, &p.radius, &p.staple)
+        .into_iter()
+        .map(|(i, j)| {
+            let (i, j) = (i as usize, j as usize);
+            let gap = (p.position[j] - p.position[i]).norm() - p.radius[i] - p.radius[j];
+            (p.staple[i] as usize, p.staple[j] as usize, gap)
+        })
+        .filter(|w| w.2 < -0.01 * d)
+        .fold(None, |worst, w| match worst {
+            Some(x) if x.2 <= w.2 => Some(x),
+            _ => Some(w),
+        })
 }
 
 #[cfg(test)]

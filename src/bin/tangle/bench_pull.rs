@@ -33,10 +33,8 @@ pub fn run(a: &PullArgs) -> anyhow::Result<()> {
         Some(path) => {
             let s = tangle::checkpoint::read_state(path)
                 .map_err(|e| BadInput(format!("--state {}: {e}", path.display())))?;
-            let config: serde_json::Value =
-                serde_json::from_str(&s.meta.config).unwrap_or_default();
-            let container = serde_json::from_value(config["pluviation"]["container"].clone())
-                .map_err(|_| {
+            let container = tangle::pipeline::job::stored_container(&s.meta.config)
+                .ok_or_else(|| {
                     BadInput(format!(
                         "--state {}: its stored configuration has no pluviation.container (a state from `tangle run`?)",
                         path.display()
