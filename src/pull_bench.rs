@@ -25,8 +25,6 @@ pub struct PullBench {
 /// What one timed pull gave.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PullTiming {
-    /// Spheres pulled.
-    pub spheres: usize,
     /// Time step of the pull, s.
     pub dt: f64,
     /// Steps per unit u/L.
@@ -108,7 +106,6 @@ pub fn time_pull(
     let span = last.1 - first.1;
     anyhow::ensure!(span > 0.0, "the timed stretch covered no extension");
     Ok(PullTiming {
-        spheres: world.particles.len(),
         dt: world.dt,
         steps_per_unit: (last.2 - first.2) as f64 / span,
         wall_per_unit: last.0.duration_since(first.0).as_secs_f64() / span,
