@@ -2,7 +2,7 @@
 CARGO ?= cargo
 TANGLE := target/release/tangle
 
-.PHONY: all build test bench bench-rigid stability sweep paper deps pyenv lammps-golden fmt clean
+.PHONY: all build test bench bench-rigid bench-pull stability sweep paper deps pyenv lammps-golden fmt clean
 
 all: build
 
@@ -72,6 +72,7 @@ bench: build
 	@echo "== roofline of the flexible step: 1000 staples vibrating (bytes, flops, triad bandwidth) =="
 	@$(TANGLE) bench speed --scene vibration --staples 1000 --steps 500 --roofline $${TANGLE_THREADS:+--threads $$TANGLE_THREADS} | sed -n '/^roofline/,/^measured/p'
 	@$(MAKE) --no-print-directory bench-rigid
+	@$(MAKE) --no-print-directory bench-pull
 
 ## make bench-rigid: one vibration cycle of the settled 1,000-staple θ = 20° bed (rigid, the
 ## shipped step of 0.5 of critical), by the segment path and by the sphere path it replaced,
@@ -86,6 +87,15 @@ bench-rigid: build $(BENCH_BED)
 	  p=$$($(TANGLE) bench speed --state $(BENCH_BED) --model rigid --scene vibration --steps 7796 --warmup 0 --rigid-path spheres $${TANGLE_THREADS:+--threads $$TANGLE_THREADS} | tail -1 | awk '{print $$5}'); \
 	  printf 'segments %8.3f s per cycle  spheres %8.3f s per cycle  spheres/segments %6.2f\n' $$s $$p $$(awk "BEGIN { print $$p / $$s }"); \
 	  echo "wall s per cycle: $$s"
+
+## make bench-pull: the cost of a unit of u/L pulling that bed (flexible staples, the paper's
+## model), single-rate and with four bond sub-steps per contact step (src/multi_rate.rs),
+## timed in the same run over u/L = 0.0005 each (a few minutes each, most of it the relaxations).
+bench-pull: build $(BENCH_BED)
+	@echo "== pulling the settled 1000-staple theta = 20 bed, flexible staples: single-rate vs 4 bond sub-steps =="
+	@s=$$($(TANGLE) bench pull --state $(BENCH_BED) --until 0.0005 $${TANGLE_THREADS:+--threads $$TANGLE_THREADS} | grep '^wall s per unit' | awk '{print $$NF}'); \
+	  m=$$($(TANGLE) bench pull --state $(BENCH_BED) --until 0.0005 --bond-substeps 4 $${TANGLE_THREADS:+--threads $$TANGLE_THREADS} | grep '^wall s per unit' | awk '{print $$NF}'); \
+	  printf 'single-rate %10.4e  4 sub-steps %10.4e wall s per unit u/L  single/multi-rate %6.2f\n' $$s $$m $$(awk "BEGIN { print $$s / $$m }")
 
 ## make stability: the time step from 0.1x to 2x the critical step, 1e6 steps of a 5-staple bed
 ## settling and vibrating each, with the engine's watch on, flexible and rigid staples (about

@@ -24,6 +24,7 @@ pub mod geometry;
 pub mod interrupt;
 pub mod model;
 pub mod model_study;
+pub mod multi_rate;
 pub mod neighbor;
 pub mod output;
 pub mod parallel;

@@ -11,6 +11,10 @@ use serde::{Deserialize, Serialize};
 /// the paper's staple, close to the paper's 2e-5·sqrt(l/g) = 7.1e-7 s.
 pub const DEFAULT_SAFETY: f64 = 0.25;
 
+/// Most bond sub-steps per contact step (`bond_substeps`): past the contact cap (about 4.7 for
+/// the paper's staple at the shipped rigid fraction) more only shorten the bonds' own step.
+pub const MAX_BOND_SUBSTEPS: u32 = 16;
+
 /// User-level physical parameters, SI units. Defaults are the paper's (section III).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -49,6 +53,12 @@ pub struct ModelParams {
     /// stored configuration at 1.
     #[serde(skip_serializing_if = "is_one")]
     pub rotational_inertia_scale: f64,
+    /// Bond sub-steps per contact step of flexible staples (1: every force on every step).
+    /// Above 1 the contacts, walls and rods act on a step `bond_substeps` times longer (capped
+    /// at the rigid staples' contact step) while each staple's bonds take that many steps of
+    /// their own inside it (`src/multi_rate.rs`). Left out of the stored configuration at 1.
+    #[serde(skip_serializing_if = "is_one_step")]
+    pub bond_substeps: u32,
 }
 
 fn is_default_time_step_fraction(f: &f64) -> bool {
@@ -57,6 +67,10 @@ fn is_default_time_step_fraction(f: &f64) -> bool {
 
 fn is_one(f: &f64) -> bool {
     *f == 1.0
+}
+
+fn is_one_step(n: &u32) -> bool {
+    *n == 1
 }
 
 impl Default for ModelParams {
@@ -74,6 +88,7 @@ impl Default for ModelParams {
             rigid_time_step_fraction: None,
             bond_axial_shear_scale: 1.0,
             rotational_inertia_scale: 1.0,
+            bond_substeps: 1,
         }
     }
 }
@@ -104,7 +119,7 @@ impl ModelParams {
     /// Checks every field's range.
     pub fn validate(&self) -> Result<(), ModelError> {
         let rigid = self.time_step_fraction_for(crate::rigid::StapleModel::Rigid);
-        let checks: [(&'static str, f64, bool, &'static str); 12] = [
+        let checks: [(&'static str, f64, bool, &'static str); 13] = [
             (
                 "rigid_time_step_fraction",
                 rigid,
@@ -161,6 +176,12 @@ impl ModelParams {
                 self.rotational_inertia_scale,
                 self.rotational_inertia_scale >= 1.0 && self.rotational_inertia_scale <= 1e4,
                 "[1, 1e4] (1 is a solid sphere)",
+            ),
+            (
+                "bond_substeps",
+                self.bond_substeps as f64,
+                (1..=MAX_BOND_SUBSTEPS).contains(&self.bond_substeps),
+                "1 to 16 (1: no sub-stepping)",
             ),
         ];
         for (field, value, ok, allowed) in checks {

@@ -20,6 +20,8 @@ pub struct PullBench {
     /// Stiff modes of the pull, s: bonds' axial and shear springs × s, rotational inertia × 1/s
     /// (1: the paper's; flexible pulls only).
     pub stiff_modes: f64,
+    /// Bond sub-steps per contact step (1: single-rate; flexible pulls only).
+    pub bond_substeps: u32,
 }
 
 /// What one timed pull gave.
@@ -72,6 +74,16 @@ pub fn time_pull(
         soft.is_none() || bench.model == StapleModel::Flexible,
         "--stiff-modes softens bonds, which a rigid pull does not have"
     );
+    anyhow::ensure!(
+        bench.bond_substeps == 1 || bench.model == StapleModel::Flexible,
+        "--bond-substeps sub-steps bonds, which a rigid pull does not have"
+    );
+    anyhow::ensure!(
+        (1..=crate::model::MAX_BOND_SUBSTEPS).contains(&bench.bond_substeps),
+        "--bond-substeps = {} must lie in 1 to {}",
+        bench.bond_substeps,
+        crate::model::MAX_BOND_SUBSTEPS
+    );
     let pull = Pull {
         container,
         // Short relaxations: the bed is already at rest, and they are not timed.
@@ -86,6 +98,7 @@ pub fn time_pull(
         track_every: 0.0,
         bond_axial_shear_scale: soft,
         rotational_inertia_scale: soft.map(|s| 1.0 / s),
+        bond_substeps: (bench.bond_substeps != 1).then_some(bench.bond_substeps),
         ..Pull::default()
     };
     let mut rec = PullRecord::default();

@@ -32,8 +32,27 @@ pub fn critical_dt(model: &Model, shapes: &[StapleShape], staple_model: StapleMo
 /// The time step of staples of `shapes` on `staple_model`: the model's fraction for it
 /// (default [`DEFAULT_SAFETY`]) × [`critical_dt`], s. Every stage, the staple-model switch and
 /// the SLURM estimate take their step from here.
+///
+/// Flexible staples with `bond_substeps` n > 1 get the multi-rate step ([`multi_rate_dt`]):
+/// the step the contacts act on, whose n sub-steps the bonds take.
 pub fn dt_for(model: &Model, shapes: &[StapleShape], staple_model: StapleModel) -> f64 {
-    model.params.time_step_fraction_for(staple_model) * critical_dt(model, shapes, staple_model)
+    let own = model.params.time_step_fraction_for(staple_model)
+        * critical_dt(model, shapes, staple_model);
+    let n = model.params.bond_substeps;
+    if staple_model == StapleModel::Rigid || n <= 1 {
+        return own;
+    }
+    let contact_cap = model.params.time_step_fraction_for(StapleModel::Rigid)
+        * critical_dt(model, shapes, StapleModel::Rigid);
+    multi_rate_dt(own, n, contact_cap)
+}
+
+/// The contact step of flexible staples whose bonds take `substeps` steps inside it: that many
+/// times their own step `flexible_dt`, but no longer than `contact_cap` (the rigid staples'
+/// step, which resolves the same sphere–sphere contacts), s. Past the cap, more sub-steps
+/// shorten the bonds' step instead.
+pub fn multi_rate_dt(flexible_dt: f64, substeps: u32, contact_cap: f64) -> f64 {
+    (substeps as f64 * flexible_dt).min(contact_cap.max(flexible_dt))
 }
 
 /// The time-step limits of a model, s.

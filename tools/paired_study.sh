@@ -7,7 +7,8 @@
 # command to resume: finished jobs return at once, partial ones continue from their checkpoints.
 # Jobs run in passes so that every pair gets its early states first: each vibration first only
 # until N = 10 is stored and each pull only until its u/L = 0 snapshot (the relaxed bed that
-# `tangle compare` measures; N = 10 before N = 0, whose pluviated bed is measured already),
+# `tangle compare` measures; N = 10 before N = 0, whose pluviated bed is measured already,
+# and the whole pulls from N = 10 first: they decide the vibration's model),
 # each then stopped by SIGTERM (its checkpoint kept), then all to the end. Lane logs: RUNS/paired<SIZE>_lane{1,2}.log. Stop: pkill -TERM -f tangle-paired (each
 # job saves its checkpoint; a lane then goes on to its next job, so stop the script first:
 # pkill -f paired_study.sh). A kill at any instant loses only the steps since the last
@@ -43,7 +44,7 @@ lane() { # theta
   each 'job $m theta${t}_seed$s/pluviation'
   each 'until_file $m theta${t}_seed$s/vibration theta${t}_seed$s/vibration_N000010.h5'
   for n in 10 0; do each 'until_file $m theta${t}_seed$s/pull_N$n theta${t}_seed$s/pull_N$(printf %06d $n)_u0.000.h5'; done
-  for n in 0 10; do each 'job $m theta${t}_seed$s/pull_N$n'; done
+  for n in 10 0; do each 'job $m theta${t}_seed$s/pull_N$n'; done
   each 'job $m theta${t}_seed$s/vibration'
   each 'until_file $m theta${t}_seed$s/pull_N100 theta${t}_seed$s/pull_N000100_u0.000.h5'
   each 'job $m theta${t}_seed$s/pull_N100'

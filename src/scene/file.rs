@@ -184,6 +184,21 @@ impl SceneFile {
             .validate()
             .map_err(|e| format!("[pull] {e}"))?;
         }
+        if let Some(n) = self.pull.bond_substeps {
+            if self.pull.staple_model == crate::rigid::StapleModel::Rigid {
+                return Err(
+                    "[pull] bond_substeps sub-steps bonds that a rigid pull does not have: \
+                     remove it or make the pull flexible"
+                        .into(),
+                );
+            }
+            crate::ModelParams {
+                bond_substeps: n,
+                ..self.model
+            }
+            .validate()
+            .map_err(|e| format!("[pull] {e}"))?;
+        }
         if !(self.pull.parted_floor_weights.is_finite() && self.pull.parted_floor_weights >= 0.0) {
             return Err(format!(
                 "[pull] parted_floor_weights = {} must be >= 0 staple weights (0 pulls to the end)",

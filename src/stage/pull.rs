@@ -64,6 +64,10 @@ pub struct Pull {
     /// Factor on the spheres' rotational inertia during the pull (unset: the model's).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rotational_inertia_scale: Option<f64>,
+    /// Bond sub-steps per contact step during the pull (unset: the model's, 1 by default):
+    /// the multi-rate step of [`crate::multi_rate`] (flexible pulls only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bond_substeps: Option<u32>,
     /// Stop once the bundle has parted ([`super::parted`]): its force stayed below this many
     /// staple weights m·g for `parted_extension` of u/L after reaching it (0: pull to the end).
     #[serde(default, skip_serializing_if = "is_zero")]
@@ -124,6 +128,7 @@ impl Default for Pull {
             track_every: DEFAULT_TRACK_EXTENSION,
             bond_axial_shear_scale: None,
             rotational_inertia_scale: None,
+            bond_substeps: None,
             parted_floor_weights: 0.0,
             parted_extension: DEFAULT_PARTED_EXTENSION,
         }
@@ -269,6 +274,7 @@ impl Pull {
             self.rotational_inertia_scale
                 .unwrap_or(params.rotational_inertia_scale),
         );
+        world.set_bond_substeps(self.bond_substeps.unwrap_or(params.bond_substeps));
         let n = self.rods_per_end;
         let x_line = 0.5 * self.container.length - self.inset;
         let separation = 2.0 * x_line;

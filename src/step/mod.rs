@@ -25,6 +25,7 @@ mod gather;
 mod phases;
 mod segments;
 mod spheres;
+mod substeps;
 mod verlet;
 mod walls;
 use nalgebra::Vector3;
@@ -254,6 +255,8 @@ impl Stepper {
             if sync {
                 self.sync_rigid_spheres(world);
             }
+        } else if world.is_multi_rate() {
+            self.step_multi_rate(world);
         } else {
             if !world.forces_current {
                 self.compute_forces(world);

@@ -104,6 +104,7 @@ impl Stepper {
                 .rebuild(&world.particles, world.skin, &mut world.contacts, bodies);
         }
         self.lap(Phase::Neighbors);
+        let multi_rate = world.is_multi_rate();
         let World {
             model,
             particles: p,
@@ -133,7 +134,8 @@ impl Stepper {
 
         // Pass 1: bonds (rigid staples have none to evaluate), unless the gather evaluates
         // them chunk by chunk (see `gather.rs`).
-        let bonded = world.rigid.is_none();
+        // Multi-rate steps take the bonds in sub-steps of their own (`substeps.rs`).
+        let bonded = world.rigid.is_none() && !multi_rate;
         let chunked = bonded && self.gather_chunks.is_some();
         if bonded && !chunked {
             let worst = crate::bond::bond_forces(bonds, p, &mut self.bond_out[..bonds.len()]);

@@ -47,12 +47,24 @@ pub(super) fn kick_and_drift(world: &mut World, h: f64, dt: f64) {
                 (mass[i], inertia[i]),
                 h,
             );
-            *x += *v * dt;
-            if *w != Vector3::zeros() {
-                let turned = turn(&(*w * dt)) * q.quaternion();
-                *q = UnitQuaternion::new_unchecked(renormalized(turned));
-            }
+            drift(x, q, v, w, dt);
         });
+}
+
+/// One sphere's drift of `dt` seconds at velocity `v` and spin `w`.
+#[inline(always)]
+pub(super) fn drift(
+    x: &mut Vector3<f64>,
+    q: &mut UnitQuaternion<f64>,
+    v: &Vector3<f64>,
+    w: &Vector3<f64>,
+    dt: f64,
+) {
+    *x += *v * dt;
+    if *w != Vector3::zeros() {
+        let turned = turn(&(*w * dt)) * q.quaternion();
+        *q = UnitQuaternion::new_unchecked(renormalized(turned));
+    }
 }
 
 /// `q` scaled back to unit length by one Newton step for 1/|q|, q·(3 − |q|²)/2: the product of

@@ -56,33 +56,31 @@ fn bit_identical_across_threads(model: StapleModel) {
     );
     for threads in [2, 3] {
         let (b, _, _) = run_with_threads(threads, model);
-        let bits = |w: &tangle::World| -> Vec<u64> {
-            let p = &w.particles;
-            p.position
-                .iter()
-                .chain(&p.velocity)
-                .chain(&p.angular_velocity)
-                .flat_map(|v| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>())
-                .chain(
-                    p.orientation
-                        .iter()
-                        .flat_map(|q| q.coords.iter().map(|x| x.to_bits()).collect::<Vec<_>>()),
-                )
-                .chain(
-                    w.contacts
-                        .shear
-                        .iter()
-                        .flat_map(|v| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>()),
-                )
-                .chain(
-                    w.boundary_force
-                        .iter()
-                        .flat_map(|v| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>()),
-                )
-                .collect()
-        };
-        assert!(bits(&a) == bits(&b), "{threads} threads differ from 1");
+        assert!(
+            state_bits(&a) == state_bits(&b),
+            "{threads} threads differ from 1"
+        );
     }
+}
+
+/// The bits of every sphere's motion, the pair histories and the boundary reactions.
+pub fn state_bits(w: &tangle::World) -> Vec<u64> {
+    let p = &w.particles;
+    let vectors = p
+        .position
+        .iter()
+        .chain(&p.velocity)
+        .chain(&p.angular_velocity)
+        .chain(&w.contacts.shear)
+        .chain(&w.boundary_force);
+    vectors
+        .flat_map(|v| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>())
+        .chain(
+            p.orientation
+                .iter()
+                .flat_map(|q| q.coords.iter().map(|x| x.to_bits()).collect::<Vec<_>>()),
+        )
+        .collect()
 }
 
 #[test]

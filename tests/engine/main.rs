@@ -7,6 +7,7 @@ mod determinism;
 mod friction;
 mod impact;
 mod lammps;
+mod multi_rate;
 mod rest;
 mod rigid;
 mod segments;

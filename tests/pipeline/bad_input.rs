@@ -44,6 +44,14 @@ fn bad_pipeline_files_exit_2_naming_the_problem() {
             "bad/stiff_modes_rigid_pull.toml",
             "a rigid pull does not have",
         ),
+        (
+            "bad/bond_substeps_range.toml",
+            "[pull] model parameter `bond_substeps` = 0",
+        ),
+        (
+            "bad/bond_substeps_rigid_pull.toml",
+            "a rigid pull does not have",
+        ),
         ("bad/does_not_exist.toml", "cannot read"),
     ] {
         let out = temp_dir("bad-out");
@@ -205,6 +213,11 @@ fn bench_pull_prints_its_figures_and_refuses_bad_options() {
         (vec!["--stiff-modes", "2"], "--stiff-modes = 2"),
         (
             vec!["--model", "rigid", "--stiff-modes", "0.5"],
+            "a rigid pull",
+        ),
+        (vec!["--bond-substeps", "0"], "--bond-substeps = 0"),
+        (
+            vec!["--model", "rigid", "--bond-substeps", "4"],
             "a rigid pull",
         ),
         (

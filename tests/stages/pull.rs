@@ -135,16 +135,25 @@ fn the_two_rod_sets_agree_on_a_connected_bundle_at_a_quasi_static_rate() {
 /// the same step (also when it continues right after a snapshot).
 #[test]
 fn a_pull_continued_from_any_sample_ends_bit_identical() {
-    continued_pulls_end_bit_identical(None, None);
+    continued_pulls_end_bit_identical(None, None, None);
 }
 
 /// The same with the pull's stiff modes softened (`src/stiff_modes.rs`): the world carries
 /// them into its samples, so a continued pull keeps the softened bonds and the longer step.
 #[test]
 fn a_pull_with_soft_stiff_modes_continues_bit_identically_at_its_longer_step() {
-    let dt = continued_pulls_end_bit_identical(Some(0.1), Some(10.0));
-    let paper = continued_pulls_end_bit_identical(None, None);
+    let dt = continued_pulls_end_bit_identical(Some(0.1), Some(10.0), None);
+    let paper = continued_pulls_end_bit_identical(None, None, None);
     assert!(dt / paper > 3.0, "{dt} against {paper}");
+}
+
+/// The same with multi-rate steps (`src/multi_rate.rs`): the world carries its bond sub-steps
+/// into its samples, and the bonds' loads are recomputed from the state at every step.
+#[test]
+fn a_multi_rate_pull_continues_bit_identically_at_its_longer_step() {
+    let dt = continued_pulls_end_bit_identical(None, None, Some(4));
+    let paper = continued_pulls_end_bit_identical(None, None, None);
+    assert_eq!(dt, 4.0 * paper);
 }
 
 /// A pull of the small bed to u/L = 0.08 at ten times the quasi-static speed, sampled every
@@ -169,12 +178,17 @@ fn short_pull(snapshots: Vec<f64>) -> Pull {
 }
 
 /// Runs the pull of the test above and its continuations; returns the pull's step, s.
-fn continued_pulls_end_bit_identical(axial_shear: Option<f64>, inertia: Option<f64>) -> f64 {
+fn continued_pulls_end_bit_identical(
+    axial_shear: Option<f64>,
+    inertia: Option<f64>,
+    bond_substeps: Option<u32>,
+) -> f64 {
     use tangle::stage::pull::{PullEvent, PullRecord};
     let (settled, _) = bed::settled();
     let pull = Pull {
         bond_axial_shear_scale: axial_shear,
         rotational_inertia_scale: inertia,
+        bond_substeps,
         ..short_pull(vec![0.03, 0.05])
     };
     let run = |world: &mut tangle::World, rec: &mut PullRecord, keep: bool| {

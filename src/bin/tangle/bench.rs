@@ -75,7 +75,7 @@ pub fn bench(which: BenchCommand) -> anyhow::Result<()> {
         BenchCommand::Accuracy {
             reference,
             out,
-            knob: knob @ (Knob::Stiffness | Knob::Spacing | Knob::StiffModes),
+            knob: knob @ (Knob::Stiffness | Knob::Spacing | Knob::StiffModes | Knob::BondSubsteps),
             values,
             ..
         } => {
@@ -377,8 +377,10 @@ fn seed_study(knob: Knob, values: &[f64], study: &StudyArgs) -> anyhow::Result<(
         Knob::Stiffness => ("stiffness", "stiffness", &[1e8, 3e7, 1e7]),
         Knob::Spacing => ("spacing", "spacing", &[0.375e-3, 0.45e-3, 0.55e-3]),
         Knob::StiffModes => ("stiff_modes", "stiff-modes", &[1.0, 0.1, 0.03]),
+        Knob::BondSubsteps => ("bond_substeps", "bond-substeps", &[1.0, 4.0]),
     };
     let values = if values.is_empty() { defaults } else { values };
+    knob.check_values(values)?;
     if values.len() < 2 {
         return Err(
             BadInput("--values needs a reference and at least one other value".into()).into(),
@@ -419,6 +421,7 @@ fn seed_study(knob: Knob, values: &[f64], study: &StudyArgs) -> anyhow::Result<(
                     spec.pull.bond_axial_shear_scale = Some(v);
                     spec.pull.rotational_inertia_scale = Some(1.0 / v);
                 }
+                Knob::BondSubsteps => spec.pull.bond_substeps = Some(v as u32),
             }
             let models = [
                 spec.pluviation.staple_model,
@@ -508,8 +511,10 @@ fn knob_study(knob: Knob, values: &[f64], reference: f64, out: &Path) -> anyhow:
             or(values, &[1e6, 1e7, 3e7, PAPER_STIFFNESS_RATIO]),
         ),
         Knob::StiffModes => ("stiff_modes", or(values, &[1.0, 0.3, 0.1, 0.03, 0.01])),
+        Knob::BondSubsteps => ("bond_substeps", or(values, &[1.0, 2.0, 3.0, 4.0, 5.0])),
         _ => ("spacing", or(values, &[0.3e-3, 0.375e-3, 0.45e-3])),
     };
+    knob.check_values(&values)?;
     std::fs::create_dir_all(out)?;
     let r = hooked_pull(StapleModel::Flexible, reference)?;
     println!(
@@ -530,6 +535,7 @@ fn knob_study(knob: Knob, values: &[f64], reference: f64, out: &Path) -> anyhow:
                 params.bond_axial_shear_scale = v;
                 params.rotational_inertia_scale = 1.0 / v;
             }
+            Knob::BondSubsteps => params.bond_substeps = v as u32,
             _ => geometry.spacing = v,
         }
         let (fields, point, text) = row(

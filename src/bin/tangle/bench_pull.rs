@@ -28,6 +28,20 @@ pub fn run(a: &PullArgs) -> anyhow::Result<()> {
         )
         .into());
     }
+    if !(1..=tangle::model::MAX_BOND_SUBSTEPS).contains(&a.bond_substeps) {
+        return Err(BadInput(format!(
+            "--bond-substeps = {} must lie in 1 to {} (1: single-rate)",
+            a.bond_substeps,
+            tangle::model::MAX_BOND_SUBSTEPS
+        ))
+        .into());
+    }
+    if a.bond_substeps != 1 && a.model == StapleModel::Rigid {
+        return Err(BadInput(
+            "--bond-substeps sub-steps bonds, which a rigid pull does not have: drop it or pull flexible".into(),
+        )
+        .into());
+    }
     let t = std::time::Instant::now();
     let (world, container) = match &a.state {
         Some(path) => {
@@ -56,11 +70,12 @@ pub fn run(a: &PullArgs) -> anyhow::Result<()> {
             model: a.model,
             until: a.until,
             stiff_modes: a.stiff_modes,
+            bond_substeps: a.bond_substeps,
         },
     )?;
     println!(
-        "{:?} pull, stiff modes {}: dt {:.3e} s, largest force {:.3e} N and bond strain {:.2e} over u/L = {}",
-        a.model, a.stiff_modes, r.dt, r.max_force, r.max_bond_strain, a.until
+        "{:?} pull, stiff modes {}, bond sub-steps {}: dt {:.3e} s, largest force {:.3e} N and bond strain {:.2e} over u/L = {}",
+        a.model, a.stiff_modes, a.bond_substeps, r.dt, r.max_force, r.max_bond_strain, a.until
     );
     println!("steps per unit u/L: {:.4e}", r.steps_per_unit);
     println!("wall s per unit u/L: {:.4e}", r.wall_per_unit);

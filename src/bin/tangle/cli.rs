@@ -350,6 +350,9 @@ pub struct PullArgs {
     /// (1: the paper's).
     #[arg(long, default_value_t = 1.0)]
     pub stiff_modes: f64,
+    /// Bond sub-steps per contact step of the pull (1: single-rate; flexible pulls only).
+    #[arg(long, default_value_t = 1)]
+    pub bond_substeps: u32,
     /// Worker threads (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,
@@ -392,4 +395,19 @@ pub enum Knob {
     /// Stiff modes of the pull, s: bonds' axial and shear springs × s, spheres' rotational
     /// inertia × 1/s (`src/stiff_modes.rs`; the hooked pair takes them for its whole run).
     StiffModes,
+    /// Bond sub-steps per contact step of flexible staples (`src/multi_rate.rs`; the seed
+    /// study's pull, the hooked pair's whole run).
+    BondSubsteps,
+}
+
+impl Knob {
+    /// Refuses values the knob cannot take (sub-step counts are whole numbers from 1).
+    pub fn check_values(self, values: &[f64]) -> Result<(), crate::BadInput> {
+        match values.iter().find(|v| v.fract() != 0.0 || **v < 1.0) {
+            Some(v) if self == Knob::BondSubsteps => Err(crate::BadInput(format!(
+                "--knob bond-substeps takes whole numbers from 1 (--values), not {v}"
+            ))),
+            _ => Ok(()),
+        }
+    }
 }

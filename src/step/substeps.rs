@@ -1,0 +1,181 @@
+//! The multi-rate step of flexible staples ([`crate::multi_rate`]): slow half kick, the bonds'
+//! sub-steps run by run of whole staples, slow forces and their closing half kick.
+
+use super::gather::GatherChunk;
+use super::verlet::{drift, kick};
+use super::{Phase, Stepper};
+use crate::bond::{Bond, BondForce, SphereStates, bond_forces_here};
+use crate::parallel::DisjointMut;
+use crate::world::World;
+use nalgebra::{UnitQuaternion, Vector3};
+use rayon::prelude::*;
+
+/// Per worker thread: the bond records and the bonds' loads on the spheres of the run it
+/// sub-steps (reused, so a step allocates nothing once they have grown).
+#[derive(Default)]
+struct RunScratch {
+    records: Vec<BondForce>,
+    force: Vec<Vector3<f64>>,
+    torque: Vec<Vector3<f64>>,
+}
+
+thread_local! {
+    static SCRATCH: std::cell::RefCell<RunScratch> = std::cell::RefCell::new(RunScratch::default());
+}
+
+/// The sphere state of one run of staples, spheres `first..first + position.len()`.
+struct RunState<'a> {
+    first: usize,
+    position: &'a mut [Vector3<f64>],
+    orientation: &'a mut [UnitQuaternion<f64>],
+    velocity: &'a mut [Vector3<f64>],
+    angular_velocity: &'a mut [Vector3<f64>],
+    mass: &'a [f64],
+    inertia: &'a [f64],
+    frozen: &'a [bool],
+}
+
+/// The forces of `bonds` (all between spheres of `s`) summed per sphere into `force` and
+/// `torque` (bond by bond, ascending: a fixed order); returns the largest |axial strain|.
+fn bond_loads(
+    bonds: &[Bond],
+    s: &RunState,
+    records: &mut Vec<BondForce>,
+    force: &mut [Vector3<f64>],
+    torque: &mut [Vector3<f64>],
+) -> f64 {
+    records.resize(bonds.len(), BondForce::default());
+    let states = SphereStates {
+        first: s.first,
+        position: s.position,
+        orientation: s.orientation,
+        velocity: s.velocity,
+        angular_velocity: s.angular_velocity,
+    };
+    let worst = bond_forces_here(bonds, &states, records);
+    force.iter_mut().for_each(|f| *f = Vector3::zeros());
+    torque.iter_mut().for_each(|t| *t = Vector3::zeros());
+    for (b, r) in bonds.iter().zip(records.iter()) {
+        let (i, j) = (b.i as usize - s.first, b.j as usize - s.first);
+        force[i] -= r.force_j;
+        force[j] += r.force_j;
+        torque[i] += r.torque_i;
+        torque[j] += r.torque_j;
+    }
+    worst
+}
+
+/// Kicks every sphere of `s` by `h` seconds of `load`, then drifts it `d` seconds (one sweep).
+fn kick_and_drift(s: &mut RunState, load: (&[Vector3<f64>], &[Vector3<f64>]), h: f64, d: f64) {
+    for k in 0..s.position.len() {
+        kick(
+            &mut s.velocity[k],
+            &mut s.angular_velocity[k],
+            s.frozen[k],
+            (&load.0[k], &load.1[k]),
+            (s.mass[k], s.inertia[k]),
+            h,
+        );
+        drift(
+            &mut s.position[k],
+            &mut s.orientation[k],
+            &s.velocity[k],
+            &s.angular_velocity[k],
+            d,
+        );
+    }
+}
+
+/// One run's part of a multi-rate step: the slow half kick of `half` seconds by `slow`, then
+/// `substeps` steps of `h` under `bonds`; returns the largest |axial strain| the bonds saw.
+///
+/// The sub-steps are position Verlet (drift h/2, bond loads, kick h, drift h/2), whose two
+/// half drifts between sub-steps merge into one: one bond evaluation per sub-step, none at the
+/// step's start, and no bond load carried from one step to the next (a checkpoint holds
+/// none).
+fn substep_run(
+    mut s: RunState,
+    slow: (&[Vector3<f64>], &[Vector3<f64>]),
+    bonds: &[Bond],
+    (half, h, substeps): (f64, f64, u32),
+) -> f64 {
+    SCRATCH.with_borrow_mut(|scratch| {
+        let n = s.position.len();
+        let RunScratch {
+            records,
+            force,
+            torque,
+        } = scratch;
+        force.resize(n, Vector3::zeros());
+        torque.resize(n, Vector3::zeros());
+        kick_and_drift(&mut s, slow, half, 0.5 * h);
+        let mut worst = f64::NEG_INFINITY;
+        for step in 0..substeps {
+            worst = worst.max(bond_loads(bonds, &s, records, force, torque));
+            let d = if step + 1 == substeps { 0.5 * h } else { h };
+            kick_and_drift(&mut s, (force, torque), h, d);
+        }
+        worst
+    })
+}
+
+impl Stepper {
+    /// One multi-rate step of flexible staples ([`crate::multi_rate`]).
+    pub(super) fn step_multi_rate(&mut self, world: &mut World) {
+        if !world.forces_current {
+            self.compute_forces(world);
+        }
+        let dt = world.dt;
+        let substeps = world.model.params.bond_substeps;
+        let h = dt / substeps as f64;
+        let whole = [GatherChunk {
+            spheres: [0, world.particles.len() as u32],
+            bonds: [0, world.bonds.len() as u32],
+        }];
+        let runs = self.gather_chunks.as_deref().unwrap_or(&whole);
+        let World {
+            particles: p,
+            bonds,
+            force,
+            torque,
+            max_bond_strain,
+            ..
+        } = world;
+        let (mass, inertia, frozen) = (&p.mass, &p.inertia, &p.frozen);
+        let (force, torque) = (&*force, &*torque);
+        let state = (
+            DisjointMut::new(&mut p.position),
+            DisjointMut::new(&mut p.orientation),
+            DisjointMut::new(&mut p.velocity),
+            DisjointMut::new(&mut p.angular_velocity),
+        );
+        let worst = runs
+            .par_iter()
+            .map(|c| {
+                let r = c.spheres[0] as usize..c.spheres[1] as usize;
+                // SAFETY: the runs' sphere ranges are disjoint (consecutive runs of whole
+                // staples, or the one run of every sphere), each taken once.
+                let s = unsafe {
+                    RunState {
+                        first: r.start,
+                        position: state.0.range(r.clone()),
+                        orientation: state.1.range(r.clone()),
+                        velocity: state.2.range(r.clone()),
+                        angular_velocity: state.3.range(r.clone()),
+                        mass: &mass[r.clone()],
+                        inertia: &inertia[r.clone()],
+                        frozen: &frozen[r.clone()],
+                    }
+                };
+                let bonds = &bonds[c.bonds[0] as usize..c.bonds[1] as usize];
+                let slow = (&force[r.clone()], &torque[r.clone()]);
+                substep_run(s, slow, bonds, (0.5 * dt, h, substeps))
+            })
+            .reduce(|| f64::NEG_INFINITY, f64::max);
+        *max_bond_strain = max_bond_strain.max(worst);
+        world.time += dt;
+        world.step += 1;
+        self.lap(Phase::Bonds);
+        self.evaluate_spheres(world, Some(0.5 * dt));
+    }
+}
