@@ -64,8 +64,9 @@ pub struct Pull {
     /// Factor on the spheres' rotational inertia during the pull (unset: the model's).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rotational_inertia_scale: Option<f64>,
-    /// Bond sub-steps per contact step during the pull (unset: the model's, 1 by default):
-    /// the multi-rate step of [`crate::multi_rate`] (flexible pulls only).
+    /// Bond sub-steps per contact step during the pull proper (unset: the model's, 1 by
+    /// default): the multi-rate step of [`crate::multi_rate`] (flexible pulls only; the
+    /// relaxations and the rods' insertion before it step single-rate).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub bond_substeps: Option<u32>,
     /// Stop once the bundle has parted ([`super::parted`]): its force stayed below this many
@@ -274,7 +275,16 @@ impl Pull {
             self.rotational_inertia_scale
                 .unwrap_or(params.rotational_inertia_scale),
         );
-        world.set_bond_substeps(self.bond_substeps.unwrap_or(params.bond_substeps));
+        // The rods' insertion and the relaxations step single-rate: a growing rod squeezes
+        // wires against their neighbours, and with the contacts on the multi-rate step that
+        // strained single bonds 5x more (39 % against 7.7 %, quick scene, seed 4); the pull
+        // proper takes the sub-steps (a continued pull's world already has them).
+        let substeps = self.bond_substeps.unwrap_or(params.bond_substeps);
+        world.set_bond_substeps(if Self::in_progress(world) {
+            substeps
+        } else {
+            1
+        });
         let n = self.rods_per_end;
         let x_line = 0.5 * self.container.length - self.inset;
         let separation = 2.0 * x_line;
@@ -339,6 +349,7 @@ impl Pull {
                 k += 1;
             }
             world.forces_current = false;
+            world.set_bond_substeps(substeps);
             rec.separation = separation;
             rec.speed = v;
             rec.entanglement = EntanglementTrack::every(self.track_every);

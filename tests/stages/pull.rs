@@ -156,6 +156,47 @@ fn a_multi_rate_pull_continues_bit_identically_at_its_longer_step() {
     assert_eq!(dt, 4.0 * paper);
 }
 
+/// With bond sub-steps the relaxations and the rods' insertion still step single-rate, so the
+/// bed at the pull's start (its u/L = 0 snapshot) is the single-rate pull's, bit for bit, and
+/// only the pull proper takes the longer step.
+#[test]
+fn bond_substeps_leave_the_bed_at_the_pull_s_start_bit_identical() {
+    let (settled, _) = bed::settled();
+    let start = |bond_substeps: Option<u32>| {
+        let pull = Pull {
+            bond_substeps,
+            max_extension_ratio: 0.02,
+            ..short_pull(vec![0.0])
+        };
+        let mut w = settled.clone();
+        let mut at_rest = None;
+        let rec = pull.run(&mut w, |u, w| {
+            assert_eq!(u, 0.0);
+            at_rest = Some((
+                w.step,
+                w.dt,
+                w.particles.position.clone(),
+                w.particles.velocity.clone(),
+            ));
+        });
+        assert!(rec.failure.is_none());
+        (at_rest.expect("the u/L = 0 snapshot"), w.dt)
+    };
+    let (single, single_dt) = start(None);
+    let (multi, multi_dt) = start(Some(4));
+    assert_eq!(single.0, multi.0, "same step at the pull's start");
+    assert!(
+        single.2 == multi.2 && single.3 == multi.3,
+        "the beds differ"
+    );
+    assert_eq!(
+        multi.1,
+        4.0 * single.1,
+        "the pull proper steps four times longer"
+    );
+    assert_eq!(multi_dt, 4.0 * single_dt);
+}
+
 /// A pull of the small bed to u/L = 0.08 at ten times the quasi-static speed, sampled every
 /// 0.01, with short relaxations and snapshots at `snapshots`.
 fn short_pull(snapshots: Vec<f64>) -> Pull {
