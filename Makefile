@@ -92,7 +92,7 @@ bench-rigid: build $(BENCH_BED)
 ## model), single-rate and with four bond sub-steps per contact step (src/multi_rate.rs),
 ## timed in the same run over u/L = 0.0005 each. Long: each run first relaxes the bed and grows
 ## the rods in (0.02 s, ~29,000 single-rate steps of 54,000 spheres, untimed), so expect
-## ~15 min per run on 2 quiet cores; not yet run to the end on this machine.
+## a few minutes per run on 2 quiet cores (from the step cost; not yet run to the end here).
 bench-pull: build $(BENCH_BED)
 	@echo "== pulling the settled 1000-staple theta = 20 bed, flexible staples: single-rate vs 4 bond sub-steps =="
 	@s=$$($(TANGLE) bench pull --state $(BENCH_BED) --until 0.0005 $${TANGLE_THREADS:+--threads $$TANGLE_THREADS} | grep '^wall s per unit' | awk '{print $$NF}'); \
