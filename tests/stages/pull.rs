@@ -152,8 +152,14 @@ fn a_pull_with_soft_stiff_modes_continues_bit_identically_at_its_longer_step() {
 #[test]
 fn a_multi_rate_pull_continues_bit_identically_at_its_longer_step() {
     let dt = continued_pulls_end_bit_identical(None, None, Some(4));
-    let paper = continued_pulls_end_bit_identical(None, None, None);
-    assert_eq!(dt, 4.0 * paper);
+    let (settled, _) = bed::settled();
+    let single = tangle::timestep::dt_for(
+        &settled.model,
+        &settled.staples.shapes,
+        tangle::rigid::StapleModel::Flexible,
+    );
+    assert_eq!(settled.model.params.bond_substeps, 1);
+    assert_eq!(dt, 4.0 * single);
 }
 
 /// With bond sub-steps the relaxations and the rods' insertion still step single-rate, so the
