@@ -13,10 +13,11 @@
 //!    integrated on its own, in cache);
 //! 3. the slow forces at the new positions, and their closing half kick of dt/2.
 //!
-//! It is symplectic and time-reversible like the single-rate step, and the same scheme with
-//! n = 1 up to the order of the two kicks at the step's middle. The contacts now see a step n
+//! It is symplectic and time-reversible like the single-rate step (a symmetric splitting of
+//! symplectic parts), and second-order accurate. The contacts now see a step n
 //! times longer, capped at the rigid staples' step ([`crate::timestep::multi_rate_dt`]); what
-//! that costs in accuracy is measured like every other knob (`docs/accuracy.md`).
+//! that costs in accuracy is measured like every other knob (`docs/accuracy.md`: right on the
+//! hooked pair and the quick scene, ~20 % weaker 100-staple pulls, so not shipped).
 //! `world.force` and `world.torque` then hold the slow loads only (the bonds' are recomputed
 //! from the positions at every step, so a checkpoint resumes bit for bit).
 
