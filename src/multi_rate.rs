@@ -17,7 +17,7 @@
 //! symplectic parts), and second-order accurate. The contacts now see a step n
 //! times longer, capped at the rigid staples' step ([`crate::timestep::multi_rate_dt`]); what
 //! that costs in accuracy is measured like every other knob (`docs/accuracy.md`: right on the
-//! hooked pair and the quick scene, ~20 % weaker 100-staple pulls, so not shipped).
+//! hooked pair and the quick scene, 7–21 % weaker 100-staple pulls, so not shipped).
 //! `world.force` and `world.torque` then hold the slow loads only (the bonds' are recomputed
 //! from the positions at every step, so a checkpoint resumes bit for bit).
 
