@@ -59,6 +59,12 @@ pub struct ModelParams {
     /// their own inside it (`src/multi_rate.rs`). Left out of the stored configuration at 1.
     #[serde(skip_serializing_if = "is_one_step")]
     pub bond_substeps: u32,
+    /// With `bond_substeps` > 1: contacts, walls and rods see each sphere's mean velocity and
+    /// spin over the step instead of those at its end (an experiment on the multi-rate
+    /// step's bias, not shipped; `src/multi_rate.rs`). Left out of the stored configuration
+    /// when false.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub multi_rate_mean_contacts: bool,
 }
 
 fn is_default_time_step_fraction(f: &f64) -> bool {
@@ -89,6 +95,7 @@ impl Default for ModelParams {
             bond_axial_shear_scale: 1.0,
             rotational_inertia_scale: 1.0,
             bond_substeps: 1,
+            multi_rate_mean_contacts: false,
         }
     }
 }

@@ -10,6 +10,9 @@ use crate::stage::{Pluviation, Pull, PullRecord, Settling};
 use crate::{Model, World};
 use std::time::Instant;
 
+/// Samples of the timed stretch (forces and kinetic energies).
+const SAMPLES: f64 = 20.0;
+
 /// What to pull and how.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PullBench {
@@ -22,6 +25,8 @@ pub struct PullBench {
     pub stiff_modes: f64,
     /// Bond sub-steps per contact step (1: single-rate; flexible pulls only).
     pub bond_substeps: u32,
+    /// Multi-rate contacts see the spheres' mean motion over the step (an experiment).
+    pub mean_contacts: bool,
 }
 
 /// What one timed pull gave.
@@ -37,6 +42,13 @@ pub struct PullTiming {
     pub max_force: f64,
     /// Largest |axial bond strain| the pull reached.
     pub max_bond_strain: f64,
+    /// Mean over the timed stretch's samples of the bundle force, N.
+    pub mean_force: f64,
+    /// Mean over those samples of the staples' internal kinetic energy
+    /// ([`crate::energy::internal_kinetic_energy`]) per staple, J.
+    pub mean_internal_kinetic: f64,
+    /// Mean over those samples of the spheres' whole kinetic energy per staple, J.
+    pub mean_kinetic: f64,
 }
 
 /// A bed of `staples` paper staples of crown–leg angle `theta_deg` pluviated rigid into the
@@ -92,7 +104,7 @@ pub fn time_pull(
             ..Settling::default()
         },
         max_extension_ratio: bench.until,
-        sample_every: bench.until / 4.0,
+        sample_every: bench.until / SAMPLES,
         snapshots: Vec::new(),
         staple_model: bench.model,
         track_every: 0.0,
@@ -101,12 +113,21 @@ pub fn time_pull(
         bond_substeps: (bench.bond_substeps != 1).then_some(bench.bond_substeps),
         ..Pull::default()
     };
+    world.model.params.multi_rate_mean_contacts = bench.mean_contacts;
     let mut rec = PullRecord::default();
     let mut marks: Vec<(Instant, f64, u64)> = Vec::new();
+    // Per sample: internal and whole kinetic energy per staple (a few sweeps over the spheres
+    // inside the timed stretch, against thousands of steps between samples).
+    let mut kinetic: Vec<(f64, f64)> = Vec::new();
     pull.run_resumable(&mut world, &mut rec, |event, w, r| {
         if let PullEvent::Sample(_) = event {
             let u = r.extension_ratio.last().copied().unwrap_or(0.0);
             marks.push((Instant::now(), u, w.step));
+            let staples = w.staples.len().max(1) as f64;
+            kinetic.push((
+                crate::energy::internal_kinetic_energy(w) / staples,
+                w.particles.kinetic_energy() / staples,
+            ));
         }
         true
     });
@@ -118,11 +139,18 @@ pub fn time_pull(
     };
     let span = last.1 - first.1;
     anyhow::ensure!(span > 0.0, "the timed stretch covered no extension");
+    let mean = |v: &mut dyn Iterator<Item = f64>| {
+        let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
+        s / n.max(1) as f64
+    };
     Ok(PullTiming {
         dt: world.dt,
         steps_per_unit: (last.2 - first.2) as f64 / span,
         wall_per_unit: last.0.duration_since(first.0).as_secs_f64() / span,
         max_force: rec.force.iter().copied().fold(0.0, f64::max),
         max_bond_strain: world.max_bond_strain,
+        mean_force: mean(&mut rec.force.iter().copied()),
+        mean_internal_kinetic: mean(&mut kinetic.iter().map(|k| k.0)),
+        mean_kinetic: mean(&mut kinetic.iter().map(|k| k.1)),
     })
 }

@@ -227,6 +227,9 @@ pub(super) struct Gather<'a> {
     pub dt: f64,
     /// The closing half kick, s (flexible steps).
     pub kick: Option<f64>,
+    /// Per sphere the motion its boundary contacts see (velocity, spin), where not its own:
+    /// the mean over a multi-rate step.
+    pub contact_motion: Option<(&'a [Vector3<f64>], &'a [Vector3<f64>])>,
 }
 
 impl Gather<'_> {
@@ -259,10 +262,14 @@ impl Gather<'_> {
             *o.force = f;
             *o.torque = tq;
         } else {
+            let (v, w) = match self.contact_motion {
+                Some((v, w)) => (v[i], w[i]),
+                None => (*o.velocity, *o.spin),
+            };
             let sphere = SphereMotion {
                 x: self.position[i],
-                v: *o.velocity,
-                w: *o.spin,
+                v,
+                w,
                 r: self.radius[i],
                 m,
             };

@@ -98,6 +98,14 @@ pub struct Stepper {
     since_check: u64,
     /// Wall time per phase, when set (`tangle bench speed --phases`).
     pub clock: Option<PhaseClock>,
+    /// Per sphere its mean velocity and spin over the multi-rate step just taken, for the
+    /// contacts of the evaluation that ends it (valid while `contact_motion_ready`, which that
+    /// evaluation clears; the buffers are kept, so no step allocates).
+    contact_motion: (Vec<Vector3<f64>>, Vec<Vector3<f64>>),
+    /// `contact_motion` holds this step's mean motion.
+    contact_motion_ready: bool,
+    /// Positions and orientations at the start of a multi-rate step (scratch).
+    step_start: (Vec<Vector3<f64>>, Vec<nalgebra::UnitQuaternion<f64>>),
 }
 
 impl Stepper {

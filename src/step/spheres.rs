@@ -149,6 +149,11 @@ impl Stepper {
         self.pair_out.resize(contacts.len(), PairOut::default());
         self.pair_touching.resize(contacts.len(), false);
         let pair_first = &self.neighbors.pair_first;
+        // Contacts see each sphere's mean motion over the step where a multi-rate step left
+        // it (`substeps.rs`), else its velocity and spin.
+        let contact_motion = std::mem::take(&mut self.contact_motion_ready)
+            .then_some((&self.contact_motion.0[..], &self.contact_motion.1[..]));
+        let (cv, cw) = contact_motion.unwrap_or((&p.velocity[..], &p.angular_velocity[..]));
         contacts
             .partner
             .par_iter()
@@ -174,8 +179,8 @@ impl Stepper {
                     [i, j],
                     &d,
                     dist2,
-                    [&p.velocity[i], &p.velocity[j]],
-                    [&p.angular_velocity[i], &p.angular_velocity[j]],
+                    [&cv[i], &cv[j]],
+                    [&cw[i], &cw[j]],
                     (&law, &pair_moduli),
                     shear,
                     dt,
@@ -260,6 +265,7 @@ impl Stepper {
             t,
             dt,
             kick,
+            contact_motion,
         };
         match self.gather_chunks.as_deref().filter(|_| bonded) {
             None => {

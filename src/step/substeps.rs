@@ -133,6 +133,11 @@ impl Stepper {
             bonds: [0, world.bonds.len() as u32],
         }];
         let runs = self.gather_chunks.as_deref().unwrap_or(&whole);
+        let mean_motion = world.model.params.multi_rate_mean_contacts;
+        if mean_motion {
+            self.step_start.0.clone_from(&world.particles.position);
+            self.step_start.1.clone_from(&world.particles.orientation);
+        }
         let World {
             particles: p,
             bonds,
@@ -173,9 +178,58 @@ impl Stepper {
             })
             .reduce(|| f64::NEG_INFINITY, f64::max);
         *max_bond_strain = max_bond_strain.max(worst);
+        if mean_motion {
+            mean_motion_over(&self.step_start, p, dt, &mut self.contact_motion);
+            self.contact_motion_ready = true;
+        }
         world.time += dt;
         world.step += 1;
         self.lap(Phase::Bonds);
         self.evaluate_spheres(world, Some(0.5 * dt));
+    }
+}
+
+/// Each sphere's mean velocity and spin over a step of `dt` seconds from `start` (positions,
+/// orientations) to the present state of `p`, into `out`: what its contacts' dashpots and
+/// tangential springs should see when the bonds have made it oscillate within the step, where
+/// the velocity at the step's end would alias those oscillations into the friction history.
+fn mean_motion_over(
+    start: &(Vec<Vector3<f64>>, Vec<nalgebra::UnitQuaternion<f64>>),
+    p: &crate::world::Particles,
+    dt: f64,
+    out: &mut (Vec<Vector3<f64>>, Vec<Vector3<f64>>),
+) {
+    out.0.resize(p.len(), Vector3::zeros());
+    out.1.resize(p.len(), Vector3::zeros());
+    out.0
+        .par_iter_mut()
+        .zip(&p.position)
+        .zip(&start.0)
+        .for_each(|((v, x), x0)| *v = (x - x0) / dt);
+    out.1
+        .par_iter_mut()
+        .zip(&p.orientation)
+        .zip(&start.1)
+        .for_each(|((w, q), q0)| *w = (q * q0.inverse()).scaled_axis() / dt);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_mean_motion_of_a_steady_sphere_is_its_velocity_and_spin() {
+        let mut p = crate::world::Particles::default();
+        let (v, w, dt) = (Vector3::new(0.3, -0.1, 0.02), Vector3::new(40.0, -5.0, 12.0), 2.7e-6);
+        let x0 = Vector3::new(1e-2, 2e-2, 3e-2);
+        let q0 = nalgebra::UnitQuaternion::from_scaled_axis(Vector3::new(0.4, 0.1, -0.7));
+        p.position.push(x0 + v * dt);
+        p.orientation
+            .push(nalgebra::UnitQuaternion::from_scaled_axis(w * dt) * q0);
+        let mut out = (Vec::new(), Vec::new());
+        mean_motion_over(&(vec![x0], vec![q0]), &p, dt, &mut out);
+        let (mv, mw) = out;
+        assert!((mv[0] - v).norm() < 1e-9 * v.norm(), "{:?}", mv[0]);
+        assert!((mw[0] - w).norm() < 1e-9 * w.norm(), "{:?}", mw[0]);
     }
 }

@@ -126,3 +126,34 @@ fn bond_substeps_are_bit_identical_for_1_2_and_3_threads() {
         );
     }
 }
+
+#[test]
+fn contacts_on_the_mean_motion_are_bit_identical_for_1_and_2_threads_and_change_the_step() {
+    let run = |threads: usize, mean: bool| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut w = box_scene(tangle::Model::paper(), 24, 11);
+            w.particles.velocity.iter_mut().for_each(|v| v.z -= 1.5);
+            w.set_bond_substeps(SUBSTEPS);
+            w.model.params.multi_rate_mean_contacts = mean;
+            let mut s = Stepper::new(&w);
+            let mut touching = 0;
+            for _ in 0..12 {
+                s.run(&mut w, 1000);
+                touching += w.contacts.shear.iter().any(|x| x.norm() > 0.0) as usize;
+            }
+            println!("mean contacts {mean}: pair contacts at {touching} of 12 chunk ends");
+            assert!(touching > 0, "the scene must hold pair contacts");
+            w
+        })
+    };
+    let one = run(1, true);
+    assert!(state_bits(&one) == state_bits(&run(2, true)), "2 threads differ from 1");
+    assert!(
+        state_bits(&one) != state_bits(&run(1, false)),
+        "the contacts' view of the motion changes the step"
+    );
+}

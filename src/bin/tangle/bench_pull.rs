@@ -71,11 +71,16 @@ pub fn run(a: &PullArgs) -> anyhow::Result<()> {
             until: a.until,
             stiff_modes: a.stiff_modes,
             bond_substeps: a.bond_substeps,
+            mean_contacts: a.mean_contacts,
         },
     )?;
     println!(
-        "{:?} pull, stiff modes {}, bond sub-steps {}: dt {:.3e} s, largest force {:.3e} N and bond strain {:.2e} over u/L = {}",
-        a.model, a.stiff_modes, a.bond_substeps, r.dt, r.max_force, r.max_bond_strain, a.until
+        "{:?} pull, stiff modes {}, bond sub-steps {}{}: dt {:.3e} s, largest force {:.3e} N and bond strain {:.2e} over u/L = {}",
+        a.model, a.stiff_modes, a.bond_substeps, if a.mean_contacts { " (contacts see the mean motion)" } else { "" }, r.dt, r.max_force, r.max_bond_strain, a.until
+    );
+    println!(
+        "mean over the timed samples: force {:.4e} N, kinetic energy per staple {:.4e} J, of it internal (the staples' deformation) {:.4e} J",
+        r.mean_force, r.mean_kinetic, r.mean_internal_kinetic
     );
     println!("steps per unit u/L: {:.4e}", r.steps_per_unit);
     println!("wall s per unit u/L: {:.4e}", r.wall_per_unit);

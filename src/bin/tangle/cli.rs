@@ -353,6 +353,10 @@ pub struct PullArgs {
     /// Bond sub-steps per contact step of the pull (1: single-rate; flexible pulls only).
     #[arg(long, default_value_t = 1)]
     pub bond_substeps: u32,
+    /// With --bond-substeps above 1: contacts see each sphere's mean motion over the step
+    /// (an experiment on the multi-rate step's bias).
+    #[arg(long)]
+    pub mean_contacts: bool,
     /// Worker threads (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,
