@@ -94,32 +94,36 @@ fn momentum_is_conserved_with_bond_substeps() {
     assert!((l1 - l0).norm() < 1e-9 * l0.norm());
 }
 
+/// 24 staples thrown down into a box (enough for several runs of whole staples, `gather.rs`),
+/// stepped 12,000 multi-rate steps on `threads` threads, contacts on the spheres' mean motion
+/// if `mean`; the world and at how many of 12 checks pair contacts were touching.
+fn thrown_down(threads: usize, mean: bool) -> (World, usize) {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    pool.install(|| {
+        let mut w = box_scene(tangle::Model::paper(), 24, 11);
+        w.particles.velocity.iter_mut().for_each(|v| v.z -= 1.5);
+        w.set_bond_substeps(SUBSTEPS);
+        w.model.params.multi_rate_mean_contacts = mean;
+        let mut s = Stepper::new(&w);
+        let mut touching = 0;
+        for _ in 0..12 {
+            s.run(&mut w, 1000);
+            touching += w.contacts.shear.iter().any(|x| x.norm() > 0.0) as usize;
+        }
+        (w, touching)
+    })
+}
+
 #[test]
 fn bond_substeps_are_bit_identical_for_1_2_and_3_threads() {
-    let run = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| {
-            // Enough staples for several runs of whole staples (`gather.rs`), thrown down.
-            let mut w = box_scene(tangle::Model::paper(), 24, 11);
-            w.particles.velocity.iter_mut().for_each(|v| v.z -= 1.5);
-            w.set_bond_substeps(SUBSTEPS);
-            let mut s = Stepper::new(&w);
-            let mut touching = 0;
-            for _ in 0..12 {
-                s.run(&mut w, 1000);
-                touching += w.contacts.shear.iter().any(|x| x.norm() > 0.0) as usize;
-            }
-            (w, touching)
-        })
-    };
-    let (one, touching) = run(1);
+    let (one, touching) = thrown_down(1, false);
     println!("pair contacts at {touching} of 12 chunk ends");
     assert!(touching > 0, "the scene must hold pair contacts");
     for threads in [2, 3] {
-        let other = run(threads).0;
+        let other = thrown_down(threads, false).0;
         assert!(
             state_bits(&one) == state_bits(&other),
             "{threads} threads differ from 1"
@@ -129,31 +133,14 @@ fn bond_substeps_are_bit_identical_for_1_2_and_3_threads() {
 
 #[test]
 fn contacts_on_the_mean_motion_are_bit_identical_for_1_and_2_threads_and_change_the_step() {
-    let run = |threads: usize, mean: bool| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| {
-            let mut w = box_scene(tangle::Model::paper(), 24, 11);
-            w.particles.velocity.iter_mut().for_each(|v| v.z -= 1.5);
-            w.set_bond_substeps(SUBSTEPS);
-            w.model.params.multi_rate_mean_contacts = mean;
-            let mut s = Stepper::new(&w);
-            let mut touching = 0;
-            for _ in 0..12 {
-                s.run(&mut w, 1000);
-                touching += w.contacts.shear.iter().any(|x| x.norm() > 0.0) as usize;
-            }
-            println!("mean contacts {mean}: pair contacts at {touching} of 12 chunk ends");
-            assert!(touching > 0, "the scene must hold pair contacts");
-            w
-        })
-    };
-    let one = run(1, true);
-    assert!(state_bits(&one) == state_bits(&run(2, true)), "2 threads differ from 1");
+    let (one, touching) = thrown_down(1, true);
+    assert!(touching > 0, "the scene must hold pair contacts");
     assert!(
-        state_bits(&one) != state_bits(&run(1, false)),
+        state_bits(&one) == state_bits(&thrown_down(2, true).0),
+        "2 threads differ from 1"
+    );
+    assert!(
+        state_bits(&one) != state_bits(&thrown_down(1, false).0),
         "the contacts' view of the motion changes the step"
     );
 }
