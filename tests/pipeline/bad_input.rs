@@ -220,6 +220,7 @@ fn bench_pull_prints_its_figures_and_refuses_bad_options() {
             vec!["--model", "rigid", "--bond-substeps", "4"],
             "a rigid pull",
         ),
+        (vec!["--mean-contacts"], "the multi-rate step only"),
         (
             vec!["--state", "/nonexistent/bed.h5"],
             "/nonexistent/bed.h5",

@@ -42,6 +42,12 @@ pub fn run(a: &PullArgs) -> anyhow::Result<()> {
         )
         .into());
     }
+    if a.mean_contacts && a.bond_substeps == 1 {
+        return Err(BadInput(
+            "--mean-contacts changes the multi-rate step only: add --bond-substeps 2 or more, or drop it".into(),
+        )
+        .into());
+    }
     let t = std::time::Instant::now();
     let (world, container) = match &a.state {
         Some(path) => {
