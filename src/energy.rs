@@ -39,7 +39,11 @@ pub fn internal_kinetic_energy(world: &World) -> f64 {
                 return 0.0;
             }
             let weighted = |f: &dyn Fn(usize) -> Vector3<f64>| {
-                spheres.clone().map(|i| f(i) * p.mass[i]).sum::<Vector3<f64>>() / mass
+                spheres
+                    .clone()
+                    .map(|i| f(i) * p.mass[i])
+                    .sum::<Vector3<f64>>()
+                    / mass
             };
             let centre = weighted(&|i| p.position[i]);
             let velocity = weighted(&|i| p.velocity[i]);
@@ -148,6 +152,9 @@ mod tests {
         let internal = internal_kinetic_energy(&world);
         let m = world.particles.mass[5];
         // Most of the kick's ½·m·(0.3 m/s)² is internal (a little moves the staple as a whole).
-        assert!(internal > 0.9 * 0.5 * m * 0.09 && internal < 0.5 * m * 0.09 * 1.01, "{internal:e}");
+        assert!(
+            internal > 0.9 * 0.5 * m * 0.09 && internal < 0.5 * m * 0.09 * 1.01,
+            "{internal:e}"
+        );
     }
 }

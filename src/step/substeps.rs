@@ -220,7 +220,11 @@ mod tests {
     #[test]
     fn the_mean_motion_of_a_steady_sphere_is_its_velocity_and_spin() {
         let mut p = crate::world::Particles::default();
-        let (v, w, dt) = (Vector3::new(0.3, -0.1, 0.02), Vector3::new(40.0, -5.0, 12.0), 2.7e-6);
+        let (v, w, dt) = (
+            Vector3::new(0.3, -0.1, 0.02),
+            Vector3::new(40.0, -5.0, 12.0),
+            2.7e-6,
+        );
         let x0 = Vector3::new(1e-2, 2e-2, 3e-2);
         let q0 = nalgebra::UnitQuaternion::from_scaled_axis(Vector3::new(0.4, 0.1, -0.7));
         p.position.push(x0 + v * dt);

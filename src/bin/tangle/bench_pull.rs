@@ -82,7 +82,18 @@ pub fn run(a: &PullArgs) -> anyhow::Result<()> {
     )?;
     println!(
         "{:?} pull, stiff modes {}, bond sub-steps {}{}: dt {:.3e} s, largest force {:.3e} N and bond strain {:.2e} over u/L = {}",
-        a.model, a.stiff_modes, a.bond_substeps, if a.mean_contacts { " (contacts see the mean motion)" } else { "" }, r.dt, r.max_force, r.max_bond_strain, a.until
+        a.model,
+        a.stiff_modes,
+        a.bond_substeps,
+        if a.mean_contacts {
+            " (contacts see the mean motion)"
+        } else {
+            ""
+        },
+        r.dt,
+        r.max_force,
+        r.max_bond_strain,
+        a.until
     );
     println!(
         "mean over the timed samples: force {:.4e} N, kinetic energy per staple {:.4e} J, of it internal (the staples' deformation) {:.4e} J",
