@@ -118,16 +118,14 @@ pub fn time_pull(
     let mut marks: Vec<(Instant, f64, u64)> = Vec::new();
     // Per sample: internal and whole kinetic energy per staple (a few sweeps over the spheres
     // inside the timed stretch, against thousands of steps between samples).
-    let mut kinetic: Vec<(f64, f64)> = Vec::new();
+    let (mut internal, mut kinetic) = (Vec::new(), Vec::new());
     pull.run_resumable(&mut world, &mut rec, |event, w, r| {
         if let PullEvent::Sample(_) = event {
             let u = r.extension_ratio.last().copied().unwrap_or(0.0);
             marks.push((Instant::now(), u, w.step));
             let staples = w.staples.len().max(1) as f64;
-            kinetic.push((
-                crate::energy::internal_kinetic_energy(w) / staples,
-                w.particles.kinetic_energy() / staples,
-            ));
+            internal.push(crate::energy::internal_kinetic_energy(w) / staples);
+            kinetic.push(w.particles.kinetic_energy() / staples);
         }
         true
     });
@@ -139,18 +137,15 @@ pub fn time_pull(
     };
     let span = last.1 - first.1;
     anyhow::ensure!(span > 0.0, "the timed stretch covered no extension");
-    let mean = |v: &mut dyn Iterator<Item = f64>| {
-        let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
-        s / n.max(1) as f64
-    };
+    let mean = |v: &[f64]| crate::model_study::mean_ci95(v).0;
     Ok(PullTiming {
         dt: world.dt,
         steps_per_unit: (last.2 - first.2) as f64 / span,
         wall_per_unit: last.0.duration_since(first.0).as_secs_f64() / span,
         max_force: rec.force.iter().copied().fold(0.0, f64::max),
         max_bond_strain: world.max_bond_strain,
-        mean_force: mean(&mut rec.force.iter().copied()),
-        mean_internal_kinetic: mean(&mut kinetic.iter().map(|k| k.0)),
-        mean_kinetic: mean(&mut kinetic.iter().map(|k| k.1)),
+        mean_force: mean(&rec.force),
+        mean_internal_kinetic: mean(&internal),
+        mean_kinetic: mean(&kinetic),
     })
 }
