@@ -13,6 +13,7 @@
 #![warn(missing_docs)]
 
 pub mod accuracy;
+pub mod adaptive;
 pub mod analysis;
 pub mod bench;
 pub mod bond;

@@ -44,3 +44,48 @@ impl World {
         self.rigid.is_none() && self.model.params.bond_substeps > 1
     }
 }
+
+impl World {
+    /// Makes every staple an adaptive one ([`crate::adaptive`]), rigid to begin with, on the
+    /// multi-rate step of `substeps` bond sub-steps (at least 2: the rigid staples' contact
+    /// step is what makes adaptive staples cheap). Returns the kinetic energy the rigid fit
+    /// dropped, J. Flexible staples only (a rigid world is made flexible first by the caller).
+    pub fn make_adaptive(
+        &mut self,
+        params: crate::adaptive::AdaptiveParams,
+        substeps: u32,
+    ) -> Result<f64, String> {
+        params.validate()?;
+        if self.rigid.is_some() {
+            return Err("adaptive staples start from flexible ones".into());
+        }
+        if substeps < 2 {
+            return Err(format!(
+                "adaptive staples step multi-rate: bond_substeps = {substeps} must be 2 or more"
+            ));
+        }
+        let Some(shape) = self.staples.shapes.first() else {
+            return Err("adaptive staples need staples".into());
+        };
+        let g = shape.geometry;
+        let second_moment = std::f64::consts::PI * g.sphere_diameter.powi(4) / 64.0;
+        let wire = (
+            self.model.youngs_modulus * second_moment,
+            self.model.shear_modulus * 2.0 * second_moment,
+        );
+        self.set_bond_substeps(substeps);
+        let a = crate::adaptive::Adaptive::all_rigid(
+            params,
+            &self.staples,
+            &mut self.particles,
+            wire,
+            (g.sphere_diameter, g.leg_length),
+        );
+        let dropped = a.kinetic_energy_dropped;
+        self.adaptive = Some(a);
+        // The step is the rigid staples' contact step: their skin (the result is the same).
+        self.skin = g.sphere_diameter * crate::rigid::RIGID_SKIN_DIAMETERS;
+        self.forces_current = false;
+        Ok(dropped)
+    }
+}

@@ -27,6 +27,9 @@ pub struct PullBench {
     pub bond_substeps: u32,
     /// Multi-rate contacts see the spheres' mean motion over the step (an experiment).
     pub mean_contacts: bool,
+    /// Adaptive staples in the pull proper, switching as these say (flexible model, two
+    /// or more bond sub-steps).
+    pub adaptive: Option<crate::adaptive::AdaptiveParams>,
 }
 
 /// What one timed pull gave.
@@ -49,6 +52,15 @@ pub struct PullTiming {
     pub mean_internal_kinetic: f64,
     /// Mean over those samples of the spheres' whole kinetic energy per staple, J.
     pub mean_kinetic: f64,
+    /// Mean over those samples of the flexible staples (all of them but in adaptive pulls).
+    pub mean_flexible: f64,
+    /// Adaptive pulls: switches to flexible and to rigid, and the kinetic energy the latter
+    /// dropped (J), over the whole pull.
+    pub switches: Option<(u64, u64, f64)>,
+    /// Adaptive pulls: median, 90th percentile and largest of the staples' deflection under
+    /// their loads at the last check before the first sample, wire diameters (what the
+    /// thresholds are chosen against).
+    pub deflection_at_start: Option<[f64; 3]>,
 }
 
 /// A bed of `staples` paper staples of crown–leg angle `theta_deg` pluviated rigid into the
@@ -90,6 +102,13 @@ pub fn time_pull(
         bench.bond_substeps == 1 || bench.model == StapleModel::Flexible,
         "--bond-substeps sub-steps bonds, which a rigid pull does not have"
     );
+    if let Some(a) = &bench.adaptive {
+        a.validate().map_err(anyhow::Error::msg)?;
+        anyhow::ensure!(
+            bench.model == StapleModel::Flexible && bench.bond_substeps >= 2,
+            "adaptive staples step multi-rate from flexible ones: 2 or more bond sub-steps"
+        );
+    }
     anyhow::ensure!(
         (1..=crate::model::MAX_BOND_SUBSTEPS).contains(&bench.bond_substeps),
         "--bond-substeps = {} must lie in 1 to {}",
@@ -111,6 +130,7 @@ pub fn time_pull(
         bond_axial_shear_scale: soft,
         rotational_inertia_scale: soft.map(|s| 1.0 / s),
         bond_substeps: (bench.bond_substeps != 1).then_some(bench.bond_substeps),
+        adaptive: bench.adaptive,
         ..Pull::default()
     };
     world.model.params.multi_rate_mean_contacts = bench.mean_contacts;
@@ -118,7 +138,8 @@ pub fn time_pull(
     let mut marks: Vec<(Instant, f64, u64)> = Vec::new();
     // Per sample: internal and whole kinetic energy per staple (a few sweeps over the spheres
     // inside the timed stretch, against thousands of steps between samples).
-    let (mut internal, mut kinetic) = (Vec::new(), Vec::new());
+    let (mut internal, mut kinetic, mut flexible) = (Vec::new(), Vec::new(), Vec::new());
+    let mut deflection_at_start = None;
     pull.run_resumable(&mut world, &mut rec, |event, w, r| {
         if let PullEvent::Sample(_) = event {
             let u = r.extension_ratio.last().copied().unwrap_or(0.0);
@@ -126,6 +147,14 @@ pub fn time_pull(
             let staples = w.staples.len().max(1) as f64;
             internal.push(crate::energy::internal_kinetic_energy(w) / staples);
             kinetic.push(w.particles.kinetic_energy() / staples);
+            if let (None, Some(a)) = (&deflection_at_start, &w.adaptive) {
+                deflection_at_start = deflection_quantiles(a);
+            }
+            flexible.push(match &w.adaptive {
+                Some(a) => a.flexible_count() as f64,
+                None if w.rigid.is_some() => 0.0,
+                None => w.staples.len() as f64,
+            });
         }
         true
     });
@@ -147,5 +176,23 @@ pub fn time_pull(
         mean_force: mean(&rec.force),
         mean_internal_kinetic: mean(&internal),
         mean_kinetic: mean(&kinetic),
+        mean_flexible: mean(&flexible),
+        switches: world
+            .adaptive
+            .as_ref()
+            .map(|a| (a.to_flexible, a.to_rigid, a.kinetic_energy_dropped)),
+        deflection_at_start,
     })
+}
+
+/// Median, 90th percentile and largest load deflection of `a`'s last check, wire diameters
+/// (`None` before the first check).
+fn deflection_quantiles(a: &crate::adaptive::Adaptive) -> Option<[f64; 3]> {
+    let mut d: Vec<f64> = a.deflection.iter().map(|x| x.0 / a.lengths.0).collect();
+    if d.is_empty() {
+        return None;
+    }
+    d.sort_by(f64::total_cmp);
+    let at = |q: f64| d[((q * (d.len() - 1) as f64).round() as usize).min(d.len() - 1)];
+    Some([at(0.5), at(0.9), at(1.0)])
 }

@@ -101,6 +101,9 @@ pub struct World {
     /// Rigid-body state when staples are simulated as rigid bodies ([`crate::rigid`]); the
     /// bonds are then kept but not evaluated.
     pub rigid: Option<crate::rigid::RigidBodies>,
+    /// Adaptive staples ([`crate::adaptive`]): a body per staple and which staples are
+    /// flexible now (`rigid` is then `None`, and the steps are multi-rate).
+    pub adaptive: Option<crate::adaptive::Adaptive>,
 }
 
 /// Initial rigid-body placement of a staple.
@@ -153,6 +156,7 @@ impl World {
             step: 0,
             max_bond_strain: 0.0,
             rigid: None,
+            adaptive: None,
         }
     }
 

@@ -35,6 +35,33 @@ fn read_1<T: H5Type>(g: &Group, name: &str) -> hdf5::Result<Vec<T>> {
     g.dataset(name)?.read_raw::<T>()
 }
 
+/// Rigid bodies as [`super::state`] writes them (their bounds are set by the caller).
+fn read_bodies(g: &Group) -> hdf5::Result<crate::rigid::RigidBodies> {
+    let frozen: Vec<u8> = read_1(g, "frozen")?;
+    let mut r = crate::rigid::RigidBodies {
+        position: read_vec3(g, "position")?,
+        orientation: read_quat(g, "orientation")?,
+        velocity: read_vec3(g, "velocity")?,
+        angular_momentum: read_vec3(g, "angular_momentum")?,
+        mass: read_1(g, "mass")?,
+        principal_inertia: read_vec3(g, "principal_inertia")?,
+        frozen: frozen.iter().map(|&b| b != 0).collect(),
+        offset: read_vec3(g, "sphere_offset")?,
+        sphere_orientation: read_quat(g, "sphere_orientation")?,
+        loads: Vec::new(),
+        bounds: Vec::new(),
+    };
+    // Body loads are stored since the segment contact path; older states sum them from the
+    // spheres when stepping resumes.
+    if g.link_exists("force") && g.link_exists("torque") {
+        let (f, t) = (read_vec3(g, "force")?, read_vec3(g, "torque")?);
+        if f.len() == r.len() && t.len() == r.len() {
+            r.loads = f.into_iter().zip(t).collect();
+        }
+    }
+    Ok(r)
+}
+
 fn read_attr_str(loc: &hdf5::Location, name: &str) -> hdf5::Result<String> {
     Ok(loc
         .attr(name)?
@@ -205,37 +232,51 @@ fn read_body(f: &hdf5::File) -> hdf5::Result<Body> {
     }
     let boundary_force = read_vec3(&g, "force")?;
 
+    let bodies_fit = |r: &crate::rigid::RigidBodies| {
+        r.len() == staples.len() && r.offset.len() == n && r.sphere_orientation.len() == n
+    };
     let rigid = if f.link_exists("rigid") {
-        let g = f.group("rigid")?;
-        let frozen: Vec<u8> = read_1(&g, "frozen")?;
-        let r = crate::rigid::RigidBodies {
-            position: read_vec3(&g, "position")?,
-            orientation: read_quat(&g, "orientation")?,
-            velocity: read_vec3(&g, "velocity")?,
-            angular_momentum: read_vec3(&g, "angular_momentum")?,
-            mass: read_1(&g, "mass")?,
-            principal_inertia: read_vec3(&g, "principal_inertia")?,
-            frozen: frozen.iter().map(|&b| b != 0).collect(),
-            offset: read_vec3(&g, "sphere_offset")?,
-            sphere_orientation: read_quat(&g, "sphere_orientation")?,
-            loads: Vec::new(),
-            bounds: Vec::new(),
-        };
-        let mut r = r;
-        // Body loads are stored since the segment contact path; older states sum them from
-        // the spheres when stepping resumes.
-        if g.link_exists("force") && g.link_exists("torque") {
-            let (f, t) = (read_vec3(&g, "force")?, read_vec3(&g, "torque")?);
-            if f.len() == r.len() && t.len() == r.len() {
-                r.loads = f.into_iter().zip(t).collect();
-            }
-        }
-        if r.len() != staples.len() || r.offset.len() != n || r.sphere_orientation.len() != n {
+        let r = read_bodies(&f.group("rigid")?)?;
+        if !bodies_fit(&r) {
             return Ok(Err(
                 "rigid/* do not match the staple and sphere counts".into()
             ));
         }
         Some(r)
+    } else {
+        None
+    };
+    let adaptive = if f.link_exists("adaptive") {
+        let g = f.group("adaptive")?;
+        let bodies = read_bodies(&g)?;
+        let flexible: Vec<u8> = read_1(&g, "flexible")?;
+        let quiet: Vec<u32> = read_1(&g, "quiet")?;
+        if !bodies_fit(&bodies) || flexible.len() != staples.len() || quiet.len() != staples.len() {
+            return Ok(Err(
+                "adaptive/* do not match the staple and sphere counts".into()
+            ));
+        }
+        let num = |name: &str| -> hdf5::Result<f64> { g.attr(name)?.read_scalar::<f64>() };
+        let count = |name: &str| -> hdf5::Result<u64> { g.attr(name)?.read_scalar::<u64>() };
+        let small = |name: &str| -> hdf5::Result<u32> { g.attr(name)?.read_scalar::<u32>() };
+        Some(crate::adaptive::Adaptive {
+            params: crate::adaptive::AdaptiveParams {
+                flexible_above: num("flexible_above")?,
+                rigid_below: num("rigid_below")?,
+                quiet_checks: small("quiet_checks")?,
+                check_every: small("check_every")?,
+            },
+            bodies,
+            flexible: flexible.iter().map(|&b| b != 0).collect(),
+            quiet,
+            wire_stiffness: (num("bending_stiffness")?, num("torsional_stiffness")?),
+            lengths: (num("wire_diameter")?, num("lever_arm")?),
+            since_check: small("since_check")?,
+            to_flexible: count("to_flexible")?,
+            to_rigid: count("to_rigid")?,
+            kinetic_energy_dropped: num("kinetic_energy_dropped")?,
+            deflection: Vec::new(),
+        })
     } else {
         None
     };
@@ -294,6 +335,7 @@ fn read_body(f: &hdf5::File) -> hdf5::Result<Body> {
         step: int("step")?,
         max_bond_strain: num("max_bond_strain")?,
         rigid,
+        adaptive,
     };
     Ok(Ok(StateFile {
         world,
@@ -352,6 +394,54 @@ mod tests {
     #[test]
     fn rigid_state_round_trips_bit_for_bit() {
         round_trip(crate::rigid::StapleModel::Rigid);
+    }
+
+    #[test]
+    fn adaptive_state_round_trips_and_steps_on_bit_for_bit() {
+        // Two staples, one flexible and one rigid, falling and spinning; stored mid-way
+        // between checks, so the counters matter too.
+        let mut w = World::new(Model::paper(), 1e-7, 1e-4);
+        let shape = crate::geometry::StapleGeometry::default().build().unwrap();
+        for x in [-10e-3, 10e-3] {
+            w.add_staple(
+                &shape,
+                &crate::world::Placement {
+                    position: Vector3::new(x, 0.0, 5e-3),
+                    orientation: UnitQuaternion::from_scaled_axis(Vector3::new(0.3, 0.2, x)),
+                    velocity: Vector3::new(0.1, 0.0, -0.2),
+                    angular_velocity: Vector3::new(1.0, 2.0, 3.0),
+                },
+            );
+        }
+        w.make_adaptive(crate::adaptive::AdaptiveParams::default(), 5)
+            .unwrap();
+        w.adaptive.as_mut().unwrap().flexible[1] = true;
+        crate::Stepper::new(&w).run(&mut w, 57);
+        let dir = std::env::temp_dir().join(format!("tangle-rt-adaptive-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("rt.h5");
+        write_state(&path, &w, &test_meta(), &[]).unwrap();
+        let mut a = w.clone();
+        let mut b = read_state(&path).unwrap().world;
+        let (x, y) = (a.adaptive.as_ref().unwrap(), b.adaptive.as_ref().unwrap());
+        assert_eq!(x.bodies, y.bodies);
+        assert_eq!(
+            (&x.flexible, &x.quiet, x.since_check),
+            (&y.flexible, &y.quiet, y.since_check)
+        );
+        assert_eq!(
+            (x.params, x.wire_stiffness, x.lengths),
+            (y.params, y.wire_stiffness, y.lengths)
+        );
+        assert_eq!(x.since_check, 7);
+        crate::Stepper::new(&a).run(&mut a, 200);
+        crate::Stepper::new(&b).run(&mut b, 200);
+        assert_eq!(
+            a.particles, b.particles,
+            "a reloaded state steps on bit-identically"
+        );
+        assert_eq!(a.adaptive.unwrap().flexible, b.adaptive.unwrap().flexible);
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     fn round_trip(model: crate::rigid::StapleModel) {

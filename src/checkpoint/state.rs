@@ -310,6 +310,26 @@ pub fn write_diagnostic(
     })
 }
 
+/// The datasets of rigid bodies (a rigid world's `rigid/`, an adaptive one's `adaptive/`).
+fn write_bodies(g: &Group, r: &crate::rigid::RigidBodies) -> hdf5::Result<()> {
+    vec3s(g, "position", &r.position, "m")?;
+    quats(g, "orientation", &r.orientation)?;
+    vec3s(g, "velocity", &r.velocity, "m/s")?;
+    vec3s(g, "angular_momentum", &r.angular_momentum, "kg m^2/s")?;
+    ds1(g, "mass", &r.mass, "kg")?;
+    vec3s(g, "principal_inertia", &r.principal_inertia, "kg m^2")?;
+    let frozen: Vec<u8> = r.frozen.iter().map(|&b| b as u8).collect();
+    ds1(g, "frozen", &frozen, "1")?;
+    vec3s(g, "sphere_offset", &r.offset, "m")?;
+    quats(g, "sphere_orientation", &r.sphere_orientation)?;
+    if r.loads.len() == r.len() {
+        let (force, torque): (Vec<_>, Vec<_>) = r.loads.iter().copied().unzip();
+        vec3s(g, "force", &force, "N")?;
+        vec3s(g, "torque", &torque, "N m")?;
+    }
+    Ok(())
+}
+
 fn write_file(path: &Path, w: &World, meta: &StateMeta, series: &[Series]) -> hdf5::Result<()> {
     // The 1.10 object formats checksum the file's metadata (superblock, object headers), as the
     // datasets' Fletcher-32 filters checksum the data: damage anywhere is refused on reading.
@@ -454,26 +474,27 @@ fn write_file(path: &Path, w: &World, meta: &StateMeta, series: &[Series]) -> hd
         .create("name")?;
 
     if let Some(r) = &w.rigid {
-        let g = f.create_group("rigid")?;
-        vec3s(&g, "position", &r.position, "m")?;
-        quats(&g, "orientation", &r.orientation)?;
-        vec3s(&g, "velocity", &r.velocity, "m/s")?;
-        vec3s(&g, "angular_momentum", &r.angular_momentum, "kg m^2/s")?;
-        ds1(&g, "mass", &r.mass, "kg")?;
-        vec3s(&g, "principal_inertia", &r.principal_inertia, "kg m^2")?;
-        ds1(
-            &g,
-            "frozen",
-            &r.frozen.iter().map(|&b| b as u8).collect::<Vec<_>>(),
-            "1",
-        )?;
-        vec3s(&g, "sphere_offset", &r.offset, "m")?;
-        quats(&g, "sphere_orientation", &r.sphere_orientation)?;
-        if r.loads.len() == r.len() {
-            let (force, torque): (Vec<_>, Vec<_>) = r.loads.iter().copied().unzip();
-            vec3s(&g, "force", &force, "N")?;
-            vec3s(&g, "torque", &torque, "N m")?;
-        }
+        write_bodies(&f.create_group("rigid")?, r)?;
+    }
+    if let Some(a) = &w.adaptive {
+        let g = f.create_group("adaptive")?;
+        write_bodies(&g, &a.bodies)?;
+        let flexible: Vec<u8> = a.flexible.iter().map(|&b| b as u8).collect();
+        ds1(&g, "flexible", &flexible, "1")?;
+        ds1(&g, "quiet", &a.quiet, "checks")?;
+        let p = &a.params;
+        attr_num(&g, "flexible_above", p.flexible_above)?;
+        attr_num(&g, "rigid_below", p.rigid_below)?;
+        attr_num(&g, "quiet_checks", p.quiet_checks)?;
+        attr_num(&g, "check_every", p.check_every)?;
+        attr_num(&g, "bending_stiffness", a.wire_stiffness.0)?;
+        attr_num(&g, "torsional_stiffness", a.wire_stiffness.1)?;
+        attr_num(&g, "wire_diameter", a.lengths.0)?;
+        attr_num(&g, "lever_arm", a.lengths.1)?;
+        attr_num(&g, "since_check", a.since_check)?;
+        attr_num(&g, "to_flexible", a.to_flexible)?;
+        attr_num(&g, "to_rigid", a.to_rigid)?;
+        attr_num(&g, "kinetic_energy_dropped", a.kinetic_energy_dropped)?;
     }
 
     for s in series {

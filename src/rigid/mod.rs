@@ -124,6 +124,45 @@ pub struct ConversionResidual {
     pub kinetic_energy_lost: f64,
 }
 
+/// One staple's best rigid fit: its body and its spheres' places in it.
+struct StapleFit {
+    props: mass::MassProperties,
+    velocity: Vector3<f64>,
+    angular_momentum: Vector3<f64>,
+    sphere_orientation: Vec<UnitQuaternion<f64>>,
+    frozen: bool,
+}
+
+impl StapleFit {
+    /// The fit of staple `k` of `p`: momentum and angular momentum about the centre of mass
+    /// are the spheres' own.
+    fn of(staples: &Staples, p: &Particles, k: usize) -> Self {
+        let r = staples.spheres(k);
+        let props = mass::mass_properties(
+            &p.position[r.clone()],
+            &p.mass[r.clone()],
+            &p.inertia[r.clone()],
+        );
+        let momentum: Vector3<f64> = r.clone().map(|i| p.mass[i] * p.velocity[i]).sum();
+        let v = momentum / props.mass;
+        let l: Vector3<f64> = r
+            .clone()
+            .map(|i| {
+                let arm = p.position[i] - props.centre;
+                p.mass[i] * arm.cross(&(p.velocity[i] - v)) + p.inertia[i] * p.angular_velocity[i]
+            })
+            .sum();
+        let inverse = props.orientation.inverse();
+        StapleFit {
+            sphere_orientation: r.clone().map(|i| inverse * p.orientation[i]).collect(),
+            velocity: v,
+            angular_momentum: l,
+            frozen: r.clone().any(|i| p.frozen[i]),
+            props,
+        }
+    }
+}
+
 impl RigidBodies {
     /// Number of bodies.
     pub fn len(&self) -> usize {
@@ -141,34 +180,16 @@ impl RigidBodies {
         let mut b = RigidBodies::default();
         let before = p.kinetic_energy();
         for k in 0..staples.len() {
-            let r = staples.spheres(k);
-            let props = mass::mass_properties(
-                &p.position[r.clone()],
-                &p.mass[r.clone()],
-                &p.inertia[r.clone()],
-            );
-            let momentum: Vector3<f64> = r.clone().map(|i| p.mass[i] * p.velocity[i]).sum();
-            let v = momentum / props.mass;
-            let l: Vector3<f64> = r
-                .clone()
-                .map(|i| {
-                    let arm = p.position[i] - props.centre;
-                    p.mass[i] * arm.cross(&(p.velocity[i] - v))
-                        + p.inertia[i] * p.angular_velocity[i]
-                })
-                .sum();
-            let inverse = props.orientation.inverse();
-            for i in r.clone() {
-                b.sphere_orientation.push(inverse * p.orientation[i]);
-            }
-            b.offset.extend(props.offsets);
-            b.position.push(props.centre);
-            b.orientation.push(props.orientation);
-            b.velocity.push(v);
-            b.angular_momentum.push(l);
-            b.mass.push(props.mass);
-            b.principal_inertia.push(props.principal_inertia);
-            b.frozen.push(r.clone().any(|i| p.frozen[i]));
+            let fit = StapleFit::of(staples, p, k);
+            b.sphere_orientation.extend(fit.sphere_orientation);
+            b.offset.extend(fit.props.offsets);
+            b.position.push(fit.props.centre);
+            b.orientation.push(fit.props.orientation);
+            b.velocity.push(fit.velocity);
+            b.angular_momentum.push(fit.angular_momentum);
+            b.mass.push(fit.props.mass);
+            b.principal_inertia.push(fit.props.principal_inertia);
+            b.frozen.push(fit.frozen);
         }
         b.set_bounds(staples, &p.radius);
         let old_velocity = p.velocity.clone();
@@ -192,6 +213,50 @@ impl RigidBodies {
             kinetic_energy_lost: before - p.kinetic_energy(),
         };
         (b, residual)
+    }
+
+    /// Freezes staple `k` alone into its body again (the bodies hold every staple, as
+    /// [`RigidBodies::from_spheres`] made them): its body becomes the rigid fit of its spheres
+    /// now and its spheres are placed from it. Returns the kinetic energy that dropped (its
+    /// deformation modes' share), J. [`RigidBodies::bounds`] are not updated.
+    pub fn refreeze(&mut self, staples: &Staples, p: &mut Particles, k: usize) -> f64 {
+        let r = staples.spheres(k);
+        let energy = |p: &Particles| -> f64 {
+            r.clone()
+                .map(|i| {
+                    0.5 * p.mass[i] * p.velocity[i].norm_squared()
+                        + 0.5 * p.inertia[i] * p.angular_velocity[i].norm_squared()
+                })
+                .sum()
+        };
+        let before = energy(p);
+        let fit = StapleFit::of(staples, p, k);
+        self.sphere_orientation[r.clone()].copy_from_slice(&fit.sphere_orientation);
+        self.offset[r.clone()].copy_from_slice(&fit.props.offsets);
+        self.position[k] = fit.props.centre;
+        self.orientation[k] = fit.props.orientation;
+        self.velocity[k] = fit.velocity;
+        self.angular_momentum[k] = fit.angular_momentum;
+        self.mass[k] = fit.props.mass;
+        self.principal_inertia[k] = fit.props.principal_inertia;
+        self.frozen[k] = fit.frozen;
+        self.place_staple(p, k, r.clone());
+        before - energy(p)
+    }
+
+    /// Places the spheres `r` of body `k` fully from it (one staple, in sphere order).
+    pub fn place_staple(&self, p: &mut Particles, k: usize, r: std::ops::Range<usize>) {
+        let q = &self.orientation[k];
+        let omega =
+            rotation::angular_velocity(q, &self.angular_momentum[k], &self.principal_inertia[k]);
+        let rot = q.to_rotation_matrix().into_inner();
+        for i in r {
+            let arm = rot * self.offset[i];
+            p.position[i] = self.position[k] + arm;
+            p.orientation[i] = *q * self.sphere_orientation[i];
+            p.velocity[i] = self.velocity[k] + omega.cross(&arm);
+            p.angular_velocity[i] = omega;
+        }
     }
 
     /// Fills [`RigidBodies::bounds`] from the offsets, the staple shapes and the sphere radii
@@ -263,6 +328,18 @@ impl RigidBodies {
         what: SphereUpdate,
         frames: &mut Vec<(Matrix3<f64>, Vector3<f64>)>,
     ) {
+        self.place_spheres_of(p, what, frames, &[]);
+    }
+
+    /// [`RigidBodies::place_spheres_with`] for the staples whose entry in `flexible` is false
+    /// (every staple when it is empty): the rigid ones of a world of adaptive staples.
+    pub fn place_spheres_of(
+        &self,
+        p: &mut Particles,
+        what: SphereUpdate,
+        frames: &mut Vec<(Matrix3<f64>, Vector3<f64>)>,
+        flexible: &[bool],
+    ) {
         self.frames(frames);
         let frames = &*frames;
         let Particles {
@@ -283,6 +360,9 @@ impl RigidBodies {
             .with_min_len(MIN_LEN)
             .for_each(|(i, (((x, v), q), w))| {
                 let k = staple[i] as usize;
+                if flexible.get(k) == Some(&true) {
+                    return;
+                }
                 let (r, omega) = &frames[k];
                 let arm = r * self.offset[i];
                 if what != SphereUpdate::Motion {

@@ -199,6 +199,23 @@ impl SceneFile {
             .validate()
             .map_err(|e| format!("[pull] {e}"))?;
         }
+        if let Some(a) = &self.pull.adaptive {
+            if self.pull.staple_model == crate::rigid::StapleModel::Rigid {
+                return Err(
+                    "[pull] adaptive staples start flexible and turn rigid where they may: \
+                     remove `adaptive` or make the pull flexible"
+                        .into(),
+                );
+            }
+            let n = self.pull.bond_substeps.unwrap_or(self.model.bond_substeps);
+            if n < 2 {
+                return Err(format!(
+                    "[pull] adaptive staples step multi-rate, but bond_substeps = {n}: set \
+                     [pull] bond_substeps = 5 (2 or more; 5 makes the rigid staples' contact step)"
+                ));
+            }
+            a.validate().map_err(|e| format!("[pull] adaptive: {e}"))?;
+        }
         if !(self.pull.parted_floor_weights.is_finite() && self.pull.parted_floor_weights >= 0.0) {
             return Err(format!(
                 "[pull] parted_floor_weights = {} must be >= 0 staple weights (0 pulls to the end)",

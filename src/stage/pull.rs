@@ -79,6 +79,11 @@ pub struct Pull {
         skip_serializing_if = "is_default_parted_extension"
     )]
     pub parted_extension: f64,
+    /// Adaptive staples in the pull proper ([`crate::adaptive`]; a flexible pull with
+    /// `bond_substeps` ≥ 2): `adaptive = { flexible_above = 1.0, rigid_below = 0.5 }`. An
+    /// experiment: its accuracy is being measured (`docs/accuracy.md`, adaptive staples).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub adaptive: Option<crate::adaptive::AdaptiveParams>,
 }
 
 /// Default stretch of u/L below the floor after which a bundle counts as parted.
@@ -132,6 +137,7 @@ impl Default for Pull {
             bond_substeps: None,
             parted_floor_weights: 0.0,
             parted_extension: DEFAULT_PARTED_EXTENSION,
+            adaptive: None,
         }
     }
 }
@@ -350,6 +356,12 @@ impl Pull {
             }
             world.forces_current = false;
             world.set_bond_substeps(substeps);
+            if let Some(params) = self.adaptive {
+                // Validated with the pipeline file (`scene::file`) or by `tangle bench pull`.
+                world
+                    .make_adaptive(params, substeps)
+                    .expect("adaptive staples' settings");
+            }
             rec.separation = separation;
             rec.speed = v;
             rec.entanglement = EntanglementTrack::every(self.track_every);

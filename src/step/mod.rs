@@ -21,6 +21,7 @@ use crate::rigid::SphereUpdate;
 use crate::watch::{Failure, Watch};
 use crate::world::World;
 
+mod adaptive;
 mod gather;
 mod phases;
 mod segments;
@@ -106,6 +107,12 @@ pub struct Stepper {
     contact_motion_ready: bool,
     /// Positions and orientations at the start of a multi-rate step (scratch).
     step_start: (Vec<Vector3<f64>>, Vec<nalgebra::UnitQuaternion<f64>>),
+    /// Adaptive staples: each staple's spheres and bonds as one run.
+    staple_runs: Vec<gather::GatherChunk>,
+    /// Adaptive staples: the runs of the flexible ones this step (scratch).
+    flexible_runs: Vec<gather::GatherChunk>,
+    /// Adaptive staples: the step whose sphere loads the bodies' loads sum.
+    adaptive_loads_step: Option<u64>,
 }
 
 impl Stepper {
@@ -258,7 +265,12 @@ impl Stepper {
     /// drift places them again, and [`Stepper::sync_rigid_spheres`] catches up before anyone
     /// looks: the bits are those of placing them every step).
     fn advance(&mut self, world: &mut World, sync: bool) {
-        if world.rigid.is_some() {
+        if world.adaptive.is_some() {
+            self.step_adaptive(world);
+            if sync {
+                self.sync_rigid_spheres(world);
+            }
+        } else if world.rigid.is_some() {
             self.step_rigid(world);
             if sync {
                 self.sync_rigid_spheres(world);
@@ -363,7 +375,9 @@ impl Stepper {
     /// Places rigid staples' spheres fully from their bodies if a step left them behind (and,
     /// on the segment path, sums their loads).
     fn sync_rigid_spheres(&mut self, world: &mut World) {
-        if self.spheres_behind && world.rigid.is_some() {
+        if self.spheres_behind && world.adaptive.is_some() {
+            self.sync_adaptive_spheres(world);
+        } else if self.spheres_behind && world.rigid.is_some() {
             if self.on_segments(world) {
                 self.gather_rigid_spheres(world);
             } else {

@@ -24,15 +24,23 @@ thread_local! {
 }
 
 /// The sphere state of one run of staples, spheres `first..first + position.len()`.
-struct RunState<'a> {
-    first: usize,
-    position: &'a mut [Vector3<f64>],
-    orientation: &'a mut [UnitQuaternion<f64>],
-    velocity: &'a mut [Vector3<f64>],
-    angular_velocity: &'a mut [Vector3<f64>],
-    mass: &'a [f64],
-    inertia: &'a [f64],
-    frozen: &'a [bool],
+pub(super) struct RunState<'a> {
+    /// Index of the run's first sphere.
+    pub first: usize,
+    /// Centres, m.
+    pub position: &'a mut [Vector3<f64>],
+    /// Orientations.
+    pub orientation: &'a mut [UnitQuaternion<f64>],
+    /// Velocities, m/s.
+    pub velocity: &'a mut [Vector3<f64>],
+    /// Spins, rad/s.
+    pub angular_velocity: &'a mut [Vector3<f64>],
+    /// Masses, kg.
+    pub mass: &'a [f64],
+    /// Spin inertias, kg·m².
+    pub inertia: &'a [f64],
+    /// Spheres held at rest.
+    pub frozen: &'a [bool],
 }
 
 /// The forces of `bonds` (all between spheres of `s`) summed per sphere into `force` and
@@ -93,7 +101,7 @@ fn kick_and_drift(s: &mut RunState, load: (&[Vector3<f64>], &[Vector3<f64>]), h:
 /// half drifts between sub-steps merge into one: one bond evaluation per sub-step, none at the
 /// step's start, and no bond load carried from one step to the next (a checkpoint holds
 /// none).
-fn substep_run(
+pub(super) fn substep_run(
     mut s: RunState,
     slow: (&[Vector3<f64>], &[Vector3<f64>]),
     bonds: &[Bond],
@@ -119,6 +127,53 @@ fn substep_run(
     })
 }
 
+/// The first half of a multi-rate step for the staples of `runs` (disjoint sphere ranges of
+/// whole staples with their bonds): each run's slow half kick of dt/2 and its bonds' `substeps`
+/// sub-steps, in parallel over the runs; the largest bond strain goes into the world's.
+pub(super) fn substep_runs(runs: &[GatherChunk], world: &mut World, dt: f64, substeps: u32) {
+    let h = dt / substeps as f64;
+    let World {
+        particles: p,
+        bonds,
+        force,
+        torque,
+        max_bond_strain,
+        ..
+    } = world;
+    let (mass, inertia, frozen) = (&p.mass, &p.inertia, &p.frozen);
+    let (force, torque) = (&*force, &*torque);
+    let state = (
+        DisjointMut::new(&mut p.position),
+        DisjointMut::new(&mut p.orientation),
+        DisjointMut::new(&mut p.velocity),
+        DisjointMut::new(&mut p.angular_velocity),
+    );
+    let worst = runs
+        .par_iter()
+        .map(|c| {
+            let r = c.spheres[0] as usize..c.spheres[1] as usize;
+            // SAFETY: the runs' sphere ranges are disjoint (consecutive runs of whole
+            // staples, single staples, or the one run of every sphere), each taken once.
+            let s = unsafe {
+                RunState {
+                    first: r.start,
+                    position: state.0.range(r.clone()),
+                    orientation: state.1.range(r.clone()),
+                    velocity: state.2.range(r.clone()),
+                    angular_velocity: state.3.range(r.clone()),
+                    mass: &mass[r.clone()],
+                    inertia: &inertia[r.clone()],
+                    frozen: &frozen[r.clone()],
+                }
+            };
+            let bonds = &bonds[c.bonds[0] as usize..c.bonds[1] as usize];
+            let slow = (&force[r.clone()], &torque[r.clone()]);
+            substep_run(s, slow, bonds, (0.5 * dt, h, substeps))
+        })
+        .reduce(|| f64::NEG_INFINITY, f64::max);
+    *max_bond_strain = max_bond_strain.max(worst);
+}
+
 impl Stepper {
     /// One multi-rate step of flexible staples ([`crate::multi_rate`]).
     pub(super) fn step_multi_rate(&mut self, world: &mut World) {
@@ -127,7 +182,6 @@ impl Stepper {
         }
         let dt = world.dt;
         let substeps = world.model.params.bond_substeps;
-        let h = dt / substeps as f64;
         let whole = [GatherChunk {
             spheres: [0, world.particles.len() as u32],
             bonds: [0, world.bonds.len() as u32],
@@ -138,48 +192,10 @@ impl Stepper {
             self.step_start.0.clone_from(&world.particles.position);
             self.step_start.1.clone_from(&world.particles.orientation);
         }
-        let World {
-            particles: p,
-            bonds,
-            force,
-            torque,
-            max_bond_strain,
-            ..
-        } = world;
-        let (mass, inertia, frozen) = (&p.mass, &p.inertia, &p.frozen);
-        let (force, torque) = (&*force, &*torque);
-        let state = (
-            DisjointMut::new(&mut p.position),
-            DisjointMut::new(&mut p.orientation),
-            DisjointMut::new(&mut p.velocity),
-            DisjointMut::new(&mut p.angular_velocity),
-        );
-        let worst = runs
-            .par_iter()
-            .map(|c| {
-                let r = c.spheres[0] as usize..c.spheres[1] as usize;
-                // SAFETY: the runs' sphere ranges are disjoint (consecutive runs of whole
-                // staples, or the one run of every sphere), each taken once.
-                let s = unsafe {
-                    RunState {
-                        first: r.start,
-                        position: state.0.range(r.clone()),
-                        orientation: state.1.range(r.clone()),
-                        velocity: state.2.range(r.clone()),
-                        angular_velocity: state.3.range(r.clone()),
-                        mass: &mass[r.clone()],
-                        inertia: &inertia[r.clone()],
-                        frozen: &frozen[r.clone()],
-                    }
-                };
-                let bonds = &bonds[c.bonds[0] as usize..c.bonds[1] as usize];
-                let slow = (&force[r.clone()], &torque[r.clone()]);
-                substep_run(s, slow, bonds, (0.5 * dt, h, substeps))
-            })
-            .reduce(|| f64::NEG_INFINITY, f64::max);
-        *max_bond_strain = max_bond_strain.max(worst);
+        substep_runs(runs, world, dt, substeps);
+        let p = &world.particles;
         if mean_motion {
-            mean_motion_over(&self.step_start, p, dt, &mut self.contact_motion);
+            mean_motion_over(&self.step_start, p, dt, &[], &mut self.contact_motion);
             self.contact_motion_ready = true;
         }
         world.time += dt;
@@ -193,24 +209,32 @@ impl Stepper {
 /// orientations) to the present state of `p`, into `out`: what its contacts' dashpots and
 /// tangential springs should see when the bonds have made it oscillate within the step, where
 /// the velocity at the step's end would alias those oscillations into the friction history.
-fn mean_motion_over(
+/// Spheres of staples whose entry in `flexible` is false (none when it is empty) keep their
+/// velocity and spin: a rigid staple's spheres do not oscillate.
+pub(super) fn mean_motion_over(
     start: &(Vec<Vector3<f64>>, Vec<nalgebra::UnitQuaternion<f64>>),
     p: &crate::world::Particles,
     dt: f64,
+    flexible: &[bool],
     out: &mut (Vec<Vector3<f64>>, Vec<Vector3<f64>>),
 ) {
     out.0.resize(p.len(), Vector3::zeros());
     out.1.resize(p.len(), Vector3::zeros());
+    let oscillates = |i: usize| flexible.is_empty() || flexible[p.staple[i] as usize];
     out.0
         .par_iter_mut()
-        .zip(&p.position)
-        .zip(&start.0)
-        .for_each(|((v, x), x0)| *v = (x - x0) / dt);
-    out.1
-        .par_iter_mut()
-        .zip(&p.orientation)
-        .zip(&start.1)
-        .for_each(|((w, q), q0)| *w = (q * q0.inverse()).scaled_axis() / dt);
+        .zip(out.1.par_iter_mut())
+        .enumerate()
+        .with_min_len(crate::parallel::MIN_LEN)
+        .for_each(|(i, (v, w))| {
+            if oscillates(i) {
+                *v = (p.position[i] - start.0[i]) / dt;
+                *w = (p.orientation[i] * start.1[i].inverse()).scaled_axis() / dt;
+            } else {
+                *v = p.velocity[i];
+                *w = p.angular_velocity[i];
+            }
+        });
 }
 
 #[cfg(test)]
@@ -231,7 +255,7 @@ mod tests {
         p.orientation
             .push(nalgebra::UnitQuaternion::from_scaled_axis(w * dt) * q0);
         let mut out = (Vec::new(), Vec::new());
-        mean_motion_over(&(vec![x0], vec![q0]), &p, dt, &mut out);
+        mean_motion_over(&(vec![x0], vec![q0]), &p, dt, &[], &mut out);
         let (mv, mw) = out;
         assert!((mv[0] - v).norm() < 1e-9 * v.norm(), "{:?}", mv[0]);
         assert!((mw[0] - w).norm() < 1e-9 * w.norm(), "{:?}", mw[0]);

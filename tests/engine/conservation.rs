@@ -102,7 +102,9 @@ fn momentum_is_conserved_without_walls() {
     w.add_staple(
         &staple(90.0),
         &Placement {
-            position: Vector3::new(-4e-3, 0.0, 0.0),
+            // 20 mm apart: at ±4 mm the staples started interpenetrating, and the blow-up
+            // that followed (stopped by the watch at step 500) conserved momentum too.
+            position: Vector3::new(-10e-3, 0.0, 0.0),
             orientation: q,
             velocity: Vector3::new(0.3, 0.02, 0.0),
             angular_velocity: Vector3::new(0.0, 5.0, 30.0),
@@ -111,7 +113,7 @@ fn momentum_is_conserved_without_walls() {
     w.add_staple(
         &staple(20.0),
         &Placement {
-            position: Vector3::new(4e-3, 1e-3, 0.2e-3),
+            position: Vector3::new(10e-3, 1e-3, 0.2e-3),
             orientation: q.inverse(),
             velocity: Vector3::new(-0.3, 0.0, 0.01),
             angular_velocity: Vector3::new(10.0, 0.0, -20.0),
@@ -122,6 +124,7 @@ fn momentum_is_conserved_without_walls() {
     let v_staple0 = |w: &World| w.particles.velocity[..54].iter().sum::<Vector3<f64>>() / 54.0;
     let before = v_staple0(&w);
     s.run(&mut w, 60_000);
+    assert!(s.failure().is_none(), "{:?}", s.failure());
     let touched = (v_staple0(&w) - before).norm() > 0.05;
     let (p1, l1) = (w.linear_momentum(), w.angular_momentum());
     println!(

@@ -1,5 +1,6 @@
 //! Engine verification against closed-form solutions and the LAMMPS reference.
 
+mod adaptive;
 mod beam;
 mod common;
 mod conservation;

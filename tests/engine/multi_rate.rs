@@ -56,9 +56,11 @@ fn energy_is_conserved_with_bond_substeps() {
 fn momentum_is_conserved_with_bond_substeps() {
     let m = model(|p| p.gravity = 0.0);
     let mut w = World::new(m, default_dt(&m), 0.1e-3);
+    // 20 mm apart: closer, the two staples start interpenetrating, and the blow-up that
+    // follows conserves momentum too (the watch stopped it at step ~500 before this was checked).
     for (x, theta, v, spin) in [
-        (-4e-3, 90.0, 0.3, Vector3::new(0.0, 5.0, 30.0)),
-        (4e-3, 20.0, -0.3, Vector3::new(10.0, 0.0, -20.0)),
+        (-10e-3, 90.0, 0.3, Vector3::new(0.0, 5.0, 30.0)),
+        (10e-3, 20.0, -0.3, Vector3::new(10.0, 0.0, -20.0)),
     ] {
         w.add_staple(
             &staple(theta),
@@ -80,6 +82,7 @@ fn momentum_is_conserved_with_bond_substeps() {
     let before = v_staple0(&w);
     let mut s = Stepper::new(&w);
     s.run(&mut w, 15_000);
+    assert!(s.failure().is_none(), "{:?}", s.failure());
     let (p1, l1) = (w.linear_momentum(), w.angular_momentum());
     println!(
         "momentum drift {:.2e}, angular momentum drift {:.2e}",

@@ -52,6 +52,14 @@ fn bad_pipeline_files_exit_2_naming_the_problem() {
             "bad/bond_substeps_rigid_pull.toml",
             "a rigid pull does not have",
         ),
+        (
+            "bad/adaptive_single_rate.toml",
+            "adaptive staples step multi-rate, but bond_substeps = 1",
+        ),
+        (
+            "bad/adaptive_thresholds.toml",
+            "[pull] adaptive: rigid_below = 2",
+        ),
         ("bad/does_not_exist.toml", "cannot read"),
     ] {
         let out = temp_dir("bad-out");

@@ -65,8 +65,13 @@ pub fn run_until(
 }
 
 pub fn reference(name: &str) -> std::path::PathBuf {
+    reference_of("good/tiny_pull.toml", name)
+}
+
+/// The uninterrupted run of `pipeline` into a fresh folder `name`.
+fn reference_of(pipeline: &str, name: &str) -> std::path::PathBuf {
     let a = temp_dir(name);
-    let out = run_states(&input("good/tiny_pull.toml"), &a);
+    let out = run_states(&input(pipeline), &a);
     assert!(
         out.status.success(),
         "{}",
@@ -79,11 +84,12 @@ pub fn reference(name: &str) -> std::path::PathBuf {
     a
 }
 
-#[test]
-fn a_pull_sigkilled_at_several_moments_resumes_bit_identical() {
-    let pipeline = input("good/tiny_pull.toml");
-    let a = reference("pull-kill-a");
-    let b = temp_dir("pull-kill-b");
+/// Kills `pipeline`'s pull with SIGKILL at several moments, resumes it, and checks every file
+/// against an uninterrupted run; returns that run's folder.
+fn killed_and_resumed(pipeline: &str, name: &str) -> std::path::PathBuf {
+    let a = reference_of(pipeline, &format!("{name}-a"));
+    let pipeline = input(pipeline);
+    let b = temp_dir(&format!("{name}-b"));
     let mut kills = 0;
     let mut since = None;
     // Kill points after the pull's latest checkpoint (pseudo-random delays, s).
@@ -116,6 +122,29 @@ fn a_pull_sigkilled_at_several_moments_resumes_bit_identical() {
         "it continued the pull:\n{stdout}"
     );
     assert_same_files(&a, &b, "");
+    a
+}
+
+#[test]
+fn a_pull_sigkilled_at_several_moments_resumes_bit_identical() {
+    killed_and_resumed("good/tiny_pull.toml", "pull-kill");
+}
+
+#[test]
+fn an_adaptive_pull_sigkilled_at_several_moments_resumes_bit_identical() {
+    let a = killed_and_resumed("good/tiny_adaptive_pull.toml", "adaptive-kill");
+    // The pull switched staples both ways, so the resumed runs crossed switches.
+    let last = tangle::checkpoint::read_state(&a.join(CHAIN).join("pull_N000000_u0.400.h5"))
+        .unwrap()
+        .world;
+    let ad = last
+        .adaptive
+        .expect("an adaptive pull stores its staples' state");
+    println!(
+        "{} switches to flexible, {} to rigid by u/L = 0.4",
+        ad.to_flexible, ad.to_rigid
+    );
+    assert!(ad.to_flexible > 0 && ad.to_rigid > 0);
 }
 
 #[test]

@@ -340,9 +340,20 @@ pub struct PullArgs {
     /// box it takes); `--staples`, `--theta` and `--seed` are then ignored.
     #[arg(long)]
     pub state: Option<PathBuf>,
-    /// Staple model of the pull.
-    #[arg(long, value_enum, default_value_t = StapleModel::Flexible)]
-    pub model: StapleModel,
+    /// Staple model of the pull (adaptive: rigid bodies that turn flexible under load,
+    /// `src/adaptive.rs`, an experiment).
+    #[arg(long, value_enum, default_value_t = PullModel::Flexible)]
+    pub model: PullModel,
+    /// Adaptive pulls: a rigid staple turns flexible above this deflection under its loads,
+    /// wire diameters.
+    #[arg(long, default_value_t = tangle::adaptive::AdaptiveParams::default().flexible_above)]
+    pub flexible_above: f64,
+    /// Adaptive pulls: a flexible staple is quiet below this deflection, wire diameters.
+    #[arg(long, default_value_t = tangle::adaptive::AdaptiveParams::default().rigid_below)]
+    pub rigid_below: f64,
+    /// Adaptive pulls: checks in a row a staple must stay quiet before it turns rigid.
+    #[arg(long, default_value_t = tangle::adaptive::AdaptiveParams::default().quiet_checks)]
+    pub quiet_checks: u32,
     /// Timed stretch of the pull proper, u/L.
     #[arg(long, default_value_t = 0.002)]
     pub until: f64,
@@ -350,9 +361,10 @@ pub struct PullArgs {
     /// (1: the paper's).
     #[arg(long, default_value_t = 1.0)]
     pub stiff_modes: f64,
-    /// Bond sub-steps per contact step of the pull (1: single-rate; flexible pulls only).
-    #[arg(long, default_value_t = 1)]
-    pub bond_substeps: u32,
+    /// Bond sub-steps per contact step of the pull (1: single-rate; flexible pulls only;
+    /// default 1, and 5 for adaptive pulls, whose contact step is the rigid staples').
+    #[arg(long)]
+    pub bond_substeps: Option<u32>,
     /// With --bond-substeps above 1: contacts see each sphere's mean motion over the step
     /// (an experiment on the multi-rate step's bias).
     #[arg(long)]
@@ -360,6 +372,17 @@ pub struct PullArgs {
     /// Worker threads (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,
+}
+
+/// The staple model of `tangle bench pull`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum PullModel {
+    /// Spheres joined by elastic bonds (the paper's model).
+    Flexible,
+    /// One rigid body per staple.
+    Rigid,
+    /// Rigid bodies that turn flexible while their loads would bend them.
+    Adaptive,
 }
 
 /// What a study over seeds runs: `bench models` (models.csv, .md) and `bench seeds`
