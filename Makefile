@@ -88,16 +88,23 @@ bench-rigid: build $(BENCH_BED)
 	  printf 'segments %8.3f s per cycle  spheres %8.3f s per cycle  spheres/segments %6.2f\n' $$s $$p $$(awk "BEGIN { print $$p / $$s }"); \
 	  echo "wall s per cycle: $$s"
 
-## make bench-pull: the cost of a unit of u/L pulling that bed (flexible staples, the paper's
-## model), single-rate and with four bond sub-steps per contact step (src/multi_rate.rs),
-## timed in the same run over u/L = 0.0005 each. Long: each run first relaxes the bed and grows
-## the rods in (0.02 s, ~29,000 single-rate steps of 54,000 spheres, untimed), so expect
-## a few minutes per run on 2 quiet cores (from the step cost; not yet run to the end here).
+## make bench-pull: the cost of a unit of u/L pulling that bed: flexible staples (the paper's
+## model) single-rate, with four bond sub-steps per contact step (src/multi_rate.rs), and
+## adaptive staples (src/adaptive.rs: rigid bodies that turn flexible under load, five
+## sub-steps), timed in the same run over u/L = 0.0005 each; prints the ratios to single-rate.
+## The adaptive figure is the start of a pull, while few staples carry load: its mean flexible
+## staples is printed beside it (the 100-staple pulls to u/L = 0.25 of docs/accuracy.md hold
+## 4-37 of 100 flexible on average). Long: each run first relaxes the bed and grows the rods in
+## (0.02 s, ~29,000 single-rate steps of 54,000 spheres, untimed): several minutes per run.
 bench-pull: build $(BENCH_BED)
-	@echo "== pulling the settled 1000-staple theta = 20 bed, flexible staples: single-rate vs 4 bond sub-steps =="
-	@s=$$($(TANGLE) bench pull --state $(BENCH_BED) --until 0.0005 $${TANGLE_THREADS:+--threads $$TANGLE_THREADS} | grep '^wall s per unit' | awk '{print $$NF}'); \
-	  m=$$($(TANGLE) bench pull --state $(BENCH_BED) --until 0.0005 --bond-substeps 4 $${TANGLE_THREADS:+--threads $$TANGLE_THREADS} | grep '^wall s per unit' | awk '{print $$NF}'); \
-	  printf 'single-rate %10.4e  4 sub-steps %10.4e wall s per unit u/L  single/multi-rate %6.2f\n' $$s $$m $$(awk "BEGIN { print $$s / $$m }")
+	@echo "== pulling the settled 1000-staple theta = 20 bed: flexible single-rate, 4 bond sub-steps, adaptive =="
+	@T="$${TANGLE_THREADS:+--threads $$TANGLE_THREADS}"; \
+	  s=$$($(TANGLE) bench pull --state $(BENCH_BED) --until 0.0005 $$T | grep '^wall s per unit' | awk '{print $$NF}'); \
+	  m=$$($(TANGLE) bench pull --state $(BENCH_BED) --until 0.0005 --bond-substeps 4 $$T | grep '^wall s per unit' | awk '{print $$NF}'); \
+	  a=$$($(TANGLE) bench pull --state $(BENCH_BED) --until 0.0005 --model adaptive --mean-contacts $$T | grep -E '^(wall s per unit|mean flexible)' | awk '{print $$NF}' | tr '\n' ' '); \
+	  set -- $$a; \
+	  printf 'single-rate %10.4e  4 sub-steps %10.4e  adaptive %10.4e wall s per unit u/L (adaptive: %s of 1000 staples flexible on average)\n' $$s $$m $$1 $$2; \
+	  printf 'single/multi-rate %6.2f  adaptive/flexible %6.3f (flexible/adaptive %5.2f)\n' $$(awk "BEGIN { print $$s / $$m, $$1 / $$s, $$s / $$1 }")
 
 ## make stability: the time step from 0.1x to 2x the critical step, 1e6 steps of a 5-staple bed
 ## settling and vibrating each, with the engine's watch on, flexible and rigid staples (about

@@ -51,9 +51,30 @@ pub fn hooked_pull_with(
     params: ModelParams,
     geometry: StapleGeometry,
 ) -> anyhow::Result<KnobRun> {
-    let fraction = params.time_step_fraction;
     let mut w = pulled_apart_with(-3e-3, params, geometry)?;
     w.set_staple_model(model);
+    run_pair(w, model, params.time_step_fraction)
+}
+
+/// Runs the hooked pair with adaptive staples ([`crate::adaptive`]) switching as `adaptive`
+/// says, on the multi-rate step of `substeps` bond sub-steps with mean-motion contacts, the
+/// paper's model otherwise (0.25 of the flexible critical step).
+pub fn hooked_pull_adaptive(
+    adaptive: crate::adaptive::AdaptiveParams,
+    substeps: u32,
+) -> anyhow::Result<KnobRun> {
+    let params = ModelParams {
+        multi_rate_mean_contacts: true,
+        ..Default::default()
+    };
+    let mut w = pulled_apart_with(-3e-3, params, StapleGeometry::default())?;
+    w.make_adaptive(adaptive, substeps)
+        .map_err(anyhow::Error::msg)?;
+    run_pair(w, StapleModel::Flexible, params.time_step_fraction)
+}
+
+/// Steps the hooked pair `w` to [`DURATION_S`], sampling its gap.
+fn run_pair(mut w: crate::World, model: StapleModel, fraction: f64) -> anyhow::Result<KnobRun> {
     let g0 = com_gap(&w);
     let mut s = Stepper::new(&w);
     let t = Instant::now();

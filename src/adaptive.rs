@@ -45,13 +45,14 @@ pub struct AdaptiveParams {
 }
 
 impl Default for AdaptiveParams {
-    /// 1 and 0.5 wire diameters: on a 100-staple pull (`docs/accuracy.md`, adaptive staples)
-    /// 0.05 made every staple flexible (a settled bed's median is ~0.2), 2 pulled 26 % too
-    /// strong, 0.5 and 1 landed within a chaos twin's spread of the all-flexible pull.
+    /// 0.5 and 0.25 wire diameters, from `docs/accuracy.md` (adaptive staples): 0.05 made
+    /// every staple of a 100-staple pull flexible (a settled bed's median is ~0.2), 2 pulled
+    /// 26 % too strong, 1 was 5–10 % strong on three beds out of three, 0.5 within −7 to +2 %
+    /// (the multi-rate step's own −4 %) and +0.01 ± 0.22 in the quick scene's ⟨ln F_s⟩.
     fn default() -> Self {
         Self {
-            flexible_above: 1.0,
-            rigid_below: 0.5,
+            flexible_above: 0.5,
+            rigid_below: 0.25,
             quiet_checks: 20,
             check_every: 10,
         }

@@ -80,7 +80,7 @@ pub struct Pull {
     )]
     pub parted_extension: f64,
     /// Adaptive staples in the pull proper ([`crate::adaptive`]; a flexible pull with
-    /// `bond_substeps` ≥ 2): `adaptive = { flexible_above = 1.0, rigid_below = 0.5 }`. An
+    /// `bond_substeps` ≥ 2): `adaptive = { flexible_above = 0.5, rigid_below = 0.25 }`. An
     /// experiment: its accuracy is being measured (`docs/accuracy.md`, adaptive staples).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub adaptive: Option<crate::adaptive::AdaptiveParams>,

@@ -5,10 +5,11 @@
 //! 1. half kick of dt/2 by the slow loads at the step's start: rigid staples' bodies by their
 //!    spheres' loads summed, flexible staples' spheres each by its own, then the drift: the
 //!    bodies move dt, the flexible staples take their bonds' n sub-steps (`substeps.rs`);
-//! 2. the rigid staples' spheres are placed from their bodies and the slow loads evaluated at
-//!    the new positions (with each sphere's closing half kick, which the bodies' own then
-//!    replace for the rigid staples' spheres);
-//! 3. every `check_every` steps, the switches ([`crate::adaptive::Adaptive::check`]).
+//! 2. the rigid staples' spheres get their centres, velocities and spins from their bodies and
+//!    the slow loads are evaluated at the new positions (with each sphere's closing half kick,
+//!    which for the rigid staples' spheres the bodies' own kick supersedes);
+//! 3. every `check_every` steps, the switches ([`crate::adaptive::Adaptive::assess`], then
+//!    [`crate::adaptive::Adaptive::switch`]).
 //!
 //! Everything is per staple or per sphere in a fixed order, so the bits do not depend on the
 //! thread count.

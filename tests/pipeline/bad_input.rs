@@ -213,9 +213,32 @@ fn bench_pull_prints_its_figures_and_refuses_bad_options() {
     };
     // The paper's step: 0.25 of critical, ~6.8e-7 s, so ~1.1e7 steps per unit u/L at the
     // quasi-static speed in the paper's box (L = 50 mm, 7.0 mm/s).
-    let steps = number(lines[lines.len() - 2], "steps per unit u/L:");
+    let steps = number(lines[lines.len() - 3], "steps per unit u/L:");
     assert!((steps / 1.05e7 - 1.0).abs() < 0.05, "{steps}");
-    assert!(number(lines[lines.len() - 1], "wall s per unit u/L:") > 0.0);
+    assert!(number(lines[lines.len() - 2], "wall s per unit u/L:") > 0.0);
+    assert_eq!(
+        number(lines[lines.len() - 1], "mean flexible staples:"),
+        3.0
+    );
+    // Adaptive staples: the multi-rate step's steps (five sub-steps reach the contact cap) and
+    // between none and all of the three staples flexible.
+    let o = tangle()
+        .args(["bench", "pull", "--staples", "3", "--until", "0.001"])
+        .args(["--threads", "1", "--model", "adaptive"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{text}");
+    let lines: Vec<&str> = text.lines().collect();
+    let adaptive_steps = number(lines[lines.len() - 3], "steps per unit u/L:");
+    assert!(adaptive_steps < 0.25 * steps, "{adaptive_steps} vs {steps}");
+    let flexible = number(lines[lines.len() - 1], "mean flexible staples:");
+    assert!((0.0..=3.0).contains(&flexible), "{flexible}");
+    assert!(
+        text.contains("adaptive: deflection under load at the start"),
+        "{text}"
+    );
+    assert!(text.contains("switches to flexible"), "{text}");
     for (args, expect) in [
         (vec!["--until", "0"], "--until = 0"),
         (vec!["--stiff-modes", "2"], "--stiff-modes = 2"),
@@ -229,6 +252,15 @@ fn bench_pull_prints_its_figures_and_refuses_bad_options() {
             "a rigid pull",
         ),
         (vec!["--mean-contacts"], "the multi-rate step only"),
+        (
+            vec!["--model", "adaptive", "--bond-substeps", "1"],
+            "--bond-substeps must be 2 or more",
+        ),
+        (
+            vec!["--model", "adaptive", "--rigid-below", "0.9"],
+            "rigid_below = 0.9",
+        ),
+        (vec!["--flexible-above", "2"], "add --model adaptive"),
         (
             vec!["--state", "/nonexistent/bed.h5"],
             "/nonexistent/bed.h5",

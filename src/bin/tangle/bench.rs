@@ -75,7 +75,12 @@ pub fn bench(which: BenchCommand) -> anyhow::Result<()> {
         BenchCommand::Accuracy {
             reference,
             out,
-            knob: knob @ (Knob::Stiffness | Knob::Spacing | Knob::StiffModes | Knob::BondSubsteps),
+            knob:
+                knob @ (Knob::Stiffness
+                | Knob::Spacing
+                | Knob::StiffModes
+                | Knob::BondSubsteps
+                | Knob::Adaptive),
             values,
             ..
         } => {
@@ -378,6 +383,7 @@ fn seed_study(knob: Knob, values: &[f64], study: &StudyArgs) -> anyhow::Result<(
         Knob::Spacing => ("spacing", "spacing", &[0.375e-3, 0.45e-3, 0.55e-3]),
         Knob::StiffModes => ("stiff_modes", "stiff-modes", &[1.0, 0.1, 0.03]),
         Knob::BondSubsteps => ("bond_substeps", "bond-substeps", &[1.0, 4.0]),
+        Knob::Adaptive => ("adaptive", "adaptive", &[0.0, 1.0]),
     };
     let values = if values.is_empty() { defaults } else { values };
     knob.check_values(values)?;
@@ -422,6 +428,16 @@ fn seed_study(knob: Knob, values: &[f64], study: &StudyArgs) -> anyhow::Result<(
                     spec.pull.rotational_inertia_scale = Some(1.0 / v);
                 }
                 Knob::BondSubsteps => spec.pull.bond_substeps = Some(v as u32),
+                Knob::Adaptive if v > 0.0 => {
+                    spec.pull.bond_substeps = Some(5);
+                    spec.pull.adaptive = Some(tangle::adaptive::AdaptiveParams {
+                        flexible_above: v,
+                        rigid_below: 0.5 * v,
+                        ..Default::default()
+                    });
+                    spec.model.multi_rate_mean_contacts = true;
+                }
+                Knob::Adaptive => {}
             }
             let models = [
                 spec.pluviation.staple_model,
@@ -512,6 +528,7 @@ fn knob_study(knob: Knob, values: &[f64], reference: f64, out: &Path) -> anyhow:
         ),
         Knob::StiffModes => ("stiff_modes", or(values, &[1.0, 0.3, 0.1, 0.03, 0.01])),
         Knob::BondSubsteps => ("bond_substeps", or(values, &[1.0, 2.0, 3.0, 4.0, 5.0])),
+        Knob::Adaptive => ("adaptive", or(values, &[0.25, 0.5, 1.0, 2.0])),
         _ => ("spacing", or(values, &[0.3e-3, 0.375e-3, 0.45e-3])),
     };
     knob.check_values(&values)?;
@@ -536,12 +553,21 @@ fn knob_study(knob: Knob, values: &[f64], reference: f64, out: &Path) -> anyhow:
                 params.rotational_inertia_scale = 1.0 / v;
             }
             Knob::BondSubsteps => params.bond_substeps = v as u32,
+            Knob::Adaptive => {}
             _ => geometry.spacing = v,
         }
-        let (fields, point, text) = row(
-            &hooked_pull_with(StapleModel::Flexible, params, geometry),
-            &r,
-        );
+        let run = match knob {
+            Knob::Adaptive if v > 0.0 => tangle::accuracy::hooked_pull_adaptive(
+                tangle::adaptive::AdaptiveParams {
+                    flexible_above: v,
+                    rigid_below: 0.5 * v,
+                    ..Default::default()
+                },
+                5,
+            ),
+            _ => hooked_pull_with(StapleModel::Flexible, params, geometry),
+        };
+        let (fields, point, text) = row(&run, &r);
         println!("{name} {v:.3e}: {text}");
         csv.push_str(&format!("{v:e},{fields}\n"));
         points.extend(point);

@@ -11,7 +11,7 @@ use tangle::rigid::StapleModel;
 /// multi_rate_dt`] caps the step.
 const ADAPTIVE_SUBSTEPS: u32 = 5;
 
-/// Runs `tangle bench pull` and prints its figures, the two the issue asks for last.
+/// Runs `tangle bench pull` and prints its figures, the cost and the flexible staples last.
 pub fn run(a: &PullArgs) -> anyhow::Result<()> {
     let model = match a.model {
         PullModel::Rigid => StapleModel::Rigid,
@@ -27,6 +27,12 @@ pub fn run(a: &PullArgs) -> anyhow::Result<()> {
         quiet_checks: a.quiet_checks,
         ..AdaptiveParams::default()
     };
+    if !adaptive && params != AdaptiveParams::default() {
+        return Err(BadInput(
+            "--flexible-above, --rigid-below and --quiet-checks set adaptive staples' switching: add --model adaptive or drop them".into(),
+        )
+        .into());
+    }
     if adaptive {
         params.validate().map_err(|e| {
             BadInput(format!(

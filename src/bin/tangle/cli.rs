@@ -425,6 +425,10 @@ pub enum Knob {
     /// Bond sub-steps per contact step of flexible staples (`src/multi_rate.rs`; the seed
     /// study's pull, the hooked pair's whole run).
     BondSubsteps,
+    /// Adaptive staples (`src/adaptive.rs`; the seed study's pull, the hooked pair's whole
+    /// run): 0 flexible staples as before, v > 0 adaptive with `flexible_above` = v and
+    /// `rigid_below` = v/2 wire diameters, five bond sub-steps and contacts on the mean motion.
+    Adaptive,
 }
 
 impl Knob {
@@ -434,7 +438,12 @@ impl Knob {
             Some(v) if self == Knob::BondSubsteps => Err(crate::BadInput(format!(
                 "--knob bond-substeps takes whole numbers from 1 (--values), not {v}"
             ))),
-            _ => Ok(()),
+            _ => match values.iter().find(|v| !(**v >= 0.0 && v.is_finite())) {
+                Some(v) if self == Knob::Adaptive => Err(crate::BadInput(format!(
+                    "--knob adaptive takes 0 (no adaptive staples) or a positive deflection in wire diameters (--values), not {v}"
+                ))),
+                _ => Ok(()),
+            },
         }
     }
 }
