@@ -1,6 +1,7 @@
 //! The `tangle` command line.
 
 mod bench;
+mod bench_knobs;
 mod bench_pull;
 mod cli;
 
