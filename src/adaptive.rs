@@ -2,11 +2,12 @@
 //! measurably, then a flexible chain of bonded spheres, rigid again once it has stayed quiet.
 //!
 //! A quasi-static pull loads few staples at a time: the hooks in the chains that carry the
-//! force. The rest rest in the bed, where a rigid body gives the same answer as a chain of
-//! bonds for a fraction of the cost (`docs/accuracy/rigid_vs_flexible.md`). The world then
-//! steps multi-rate ([`crate::multi_rate`]): every sphere's contacts on the contact step, rigid
-//! staples as bodies, and only the flexible staples' bonds sub-stepped, so the cost follows the
-//! number of flexible staples (`src/step/adaptive.rs`).
+//! force. The rest lie in the bed, where a rigid body costs a fraction of a chain of bonds;
+//! frozen throughout, though, staples cannot open their hooks and the bundle pulls 1.4–2.9×
+//! too strong (`docs/accuracy.md`, adaptive staples). The world steps multi-rate
+//! ([`crate::multi_rate`]): every sphere's contacts on the contact step, rigid staples as
+//! bodies, and only the flexible staples' bonds sub-stepped, so the cost follows the number of
+//! flexible staples (`src/step/adaptive.rs`).
 //!
 //! The criterion is the deflection the present loads would cause in the wire: at each cut of
 //! a staple (each bond), the internal force and moment the spheres on one side pass to the
@@ -16,9 +17,12 @@
 //! when the largest deflection exceeds `flexible_above` wire diameters and rigid again after
 //! `quiet_checks` checks in a row below `rigid_below` (hysteresis, so a staple near the
 //! threshold does not flip every check) — below it in its loads and in the deflection its
-//! bonds' stored elastic energy stands for, so that a staple is never frozen bent. The same estimate serves both models: with the
-//! multi-rate step the world's sphere loads are the contacts', gravity's and the walls', never
-//! the bonds' (those are internal to the staple either way).
+//! bonds' stored elastic energy stands for, so that a staple is never frozen bent. The same
+//! estimate serves both models: with the multi-rate step the world's sphere loads are the
+//! contacts', gravity's and the walls', never the bonds' (those are internal to the staple
+//! either way). It counts the whole load, the bed's own weight included: in a deep bed that
+//! alone passes half a wire diameter for most staples (`make bench-pull`), which is what a
+//! criterion on the change of load since freezing would avoid.
 //!
 //! Switching is the exact switch of [`crate::rigid`]: going flexible keeps every sphere's state
 //! as its body placed it and the bonds resume from the deformation they had; going rigid
