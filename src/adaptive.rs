@@ -52,7 +52,8 @@ impl Default for AdaptiveParams {
     /// 0.5 and 0.25 wire diameters, from `docs/accuracy.md` (adaptive staples): 0.05 made
     /// every staple of a 100-staple pull flexible (a settled bed's median is ~0.2), 2 pulled
     /// 26 % too strong, 1 was 5–10 % strong on three beds out of three, 0.5 within −7 to +2 %
-    /// (the multi-rate step's own −4 %) and +0.01 ± 0.22 in the quick scene's ⟨ln F_s⟩.
+    /// (the multi-rate step's own −4 %) and +0.01 ± 0.22 in the quick scene's ⟨ln F_s⟩, all to
+    /// u/L = 0.25; whole pulls to 0.5 peak 28 % strong, so no pipeline uses adaptive staples.
     fn default() -> Self {
         Self {
             flexible_above: 0.5,
