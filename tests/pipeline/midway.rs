@@ -98,11 +98,16 @@ fn killed_and_resumed(pipeline: &str, name: &str) -> std::path::PathBuf {
             break;
         };
         std::thread::sleep(Duration::from_secs_f64(delay));
-        if child.try_wait().unwrap().is_none() {
+        let finished = child.try_wait().unwrap().is_some();
+        if !finished {
             child.kill().unwrap(); // SIGKILL
             kills += 1;
         }
         child.wait().unwrap();
+        if finished {
+            // The pull ended before the kill (and took its checkpoints with it).
+            break;
+        }
         since = modified(&checkpoint(&b));
         let saved = tangle::checkpoint::read_meta(&checkpoint(&b))
             .or_else(|_| tangle::checkpoint::read_meta(&previous_checkpoint(&checkpoint(&b))))
