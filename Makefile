@@ -2,7 +2,7 @@
 CARGO ?= cargo
 TANGLE := target/release/tangle
 
-.PHONY: all build test bench bench-rigid bench-pull stability sweep paper deps pyenv lammps-golden fmt clean
+.PHONY: all build test bench bench-rigid bench-pull stability sweep paper reproduce reproduce-report deps pyenv lammps-golden fmt clean
 
 all: build
 
@@ -122,6 +122,32 @@ sweep: build pyenv
 ## make paper: the paper's grid (rigid pluviation and vibration, flexible pulls: workstation-weeks; resumable).
 paper: build pyenv
 	TANGLE_PYTHON=$(CURDIR)/.venv/bin/python $(TANGLE) run pipelines/paper.toml
+
+## make reproduce: the reproduction of the paper (issue 23, docs/reproduction.md). Runs or resumes
+## pipelines/reproduce.toml into $(REPRODUCE_RUNS)/reproduce (100-staple bundles: about a day
+## of this 2-core machine, see the file), then the quasi-static check (the same θ = 90° beds,
+## linked in, pulled at half and double speed) and the finite-size check (50, 300 and 1,000
+## staples), then regenerates the report. Each run resumes where it stopped; Ctrl-C is safe.
+REPRODUCE_RUNS ?= ../runs
+REPRODUCE_SIZES := 50 300 1000
+reproduce: build pyenv
+	TANGLE_PYTHON=$(CURDIR)/.venv/bin/python $(TANGLE) run pipelines/reproduce.toml --out $(REPRODUCE_RUNS)/reproduce
+	@for s in half double; do \
+	  bash tools/link_beds.sh $(REPRODUCE_RUNS)/reproduce $(REPRODUCE_RUNS)/reproduce_speed_$$s 'theta090.0_*' 0 100 && \
+	  TANGLE_PYTHON=$(CURDIR)/.venv/bin/python $(TANGLE) run pipelines/reproduce_speed_$$s.toml --out $(REPRODUCE_RUNS)/reproduce_speed_$$s || exit $$?; \
+	done
+	@for n in $(REPRODUCE_SIZES); do \
+	  TANGLE_PYTHON=$(CURDIR)/.venv/bin/python $(TANGLE) run pipelines/reproduce_size$$n.toml --out $(REPRODUCE_RUNS)/reproduce_size$$n || exit $$?; \
+	done
+	@$(MAKE) --no-print-directory reproduce-report
+
+## make reproduce-report: docs/reproduction.md, its figures and tables from the stored runs
+## alone (minutes; what is not run yet is reported as pending).
+reproduce-report: build
+	$(TANGLE) reproduce $(REPRODUCE_RUNS)/reproduce \
+	  $(foreach s,half double,--speed $(REPRODUCE_RUNS)/reproduce_speed_$(s)) \
+	  $(foreach n,$(REPRODUCE_SIZES),--size $(REPRODUCE_RUNS)/reproduce_size$(n)) \
+	  --out docs/reproduction.md
 
 ## make lammps-golden: regenerate tests/golden/ from LAMMPS (installs mpich and a venv).
 lammps-golden:

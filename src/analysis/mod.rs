@@ -2,6 +2,10 @@
 //! entanglement from nets, entanglement rates and force chains.
 
 pub mod bed;
+pub mod claims;
+pub mod claims_more;
+#[cfg(test)]
+mod claims_tests;
 mod collected;
 pub mod commands;
 pub mod compare;
@@ -13,6 +17,8 @@ pub mod options;
 pub mod peaks;
 pub mod rates;
 pub mod report;
+pub mod reproduction;
+pub mod reproduction_report;
 mod summary;
 mod tables;
 pub mod tracking;

@@ -37,11 +37,11 @@ impl From<String> for Stop {
     }
 }
 
-fn ckerr(e: CheckpointError) -> String {
+pub(super) fn ckerr(e: CheckpointError) -> String {
     e.to_string()
 }
 
-fn meta(chain: &Chain, stage: &str, cycles: u64, ratio: f64, hash: String) -> StateMeta {
+pub(super) fn meta(chain: &Chain, stage: &str, cycles: u64, ratio: f64, hash: String) -> StateMeta {
     StateMeta {
         stage: stage.into(),
         theta_deg: chain.theta_deg,
@@ -65,12 +65,12 @@ fn diagnose(chain: &Chain, stage: &str, world: &World, n: u64, failure: &str) ->
     Stop::Failed(format!("{failure}; {saved}"))
 }
 
-fn say(progress: &Progress, chain: &Chain, msg: &str) {
+pub(super) fn say(progress: &Progress, chain: &Chain, msg: &str) {
     progress.line(&format!("[{}] {msg}", chain.label()));
 }
 
 /// Reads the state a stage starts from; a damaged one is set aside.
-fn read_input(path: &std::path::Path) -> Result<StateFile, Stop> {
+pub(super) fn read_input(path: &std::path::Path) -> Result<StateFile, Stop> {
     read_state(path).map_err(|e| {
         if !path.is_file() {
             return Stop::Failed(format!("{}: the input state is missing", path.display()));
@@ -83,7 +83,7 @@ fn read_input(path: &std::path::Path) -> Result<StateFile, Stop> {
 }
 
 /// A stage error as the job's stop: an unstable run leaves a diagnosis named `stage`.
-fn stopped(chain: &Chain, stage: &str, world: &World, n: u64, e: StageError) -> Stop {
+pub(super) fn stopped(chain: &Chain, stage: &str, world: &World, n: u64, e: StageError) -> Stop {
     match e {
         StageError::Unstable(f) => diagnose(chain, stage, world, n, &format!("{stage}: {f}")),
         StageError::Interrupted(_) => Stop::Interrupted,

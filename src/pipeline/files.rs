@@ -47,6 +47,15 @@ pub fn outputs(chain: &Chain) -> Vec<(PathBuf, String)> {
         chain.vibration_checkpoint(),
         chain.vibration_hash(),
     ));
+    if let Some(u) = &chain.unconfined {
+        let hash = chain.unconfined_hash();
+        v.extend(
+            u.keep
+                .iter()
+                .map(|&k| (chain.unconfined_file(k), hash.clone())),
+        );
+        v.extend(checkpoint(chain.unconfined_checkpoint(), hash));
+    }
     v
 }
 

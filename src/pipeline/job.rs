@@ -31,6 +31,9 @@ pub struct Chain {
     pub pull: Pull,
     /// The N values to keep and pull.
     pub cycles: Vec<u64>,
+    /// The unconfined vibration of this chain, if the pipeline has one for its θ.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub unconfined: Option<super::unconfined_spec::UnconfinedSpec>,
     /// Values of the grid's further axes (dotted key, value); empty without such axes.
     #[serde(
         skip_serializing_if = "Vec::is_empty",
@@ -117,6 +120,7 @@ impl Chain {
                         vibration: scene.vibration,
                         pull: scene.pull.clone(),
                         cycles: spec.grid.cycles.clone(),
+                        unconfined: spec.unconfined.clone().filter(|u| u.applies_to(theta)),
                         point: point.clone(),
                         dir: PathBuf::new(),
                     };
@@ -194,6 +198,40 @@ impl Chain {
         )))
     }
 
+    /// Hash of what determines the unconfined vibration's states (not its largest cycle
+    /// count, nor which are kept: a longer run passes through the same states). Empty for a
+    /// chain without one.
+    pub fn unconfined_hash(&self) -> String {
+        let Some(u) = &self.unconfined else {
+            return String::new();
+        };
+        let v = Vibration {
+            cycles: 0,
+            ..self.vibration
+        };
+        let stage = crate::stage::Unconfined {
+            cycles: 0,
+            ..u.stage
+        };
+        fnv_hex(&json(&(
+            &self.model,
+            &self.pluviation,
+            &v,
+            u.from_cycles,
+            &stage,
+        )))
+    }
+
+    /// Unconfined vibration state after k of its cycles.
+    pub fn unconfined_file(&self, k: u64) -> PathBuf {
+        self.dir.join(format!("unconfined_K{k:06}.h5"))
+    }
+
+    /// Intermediate unconfined-vibration checkpoint (latest only).
+    pub fn unconfined_checkpoint(&self) -> PathBuf {
+        self.dir.join("unconfined_checkpoint.h5")
+    }
+
     /// Pluviation output.
     pub fn pluviation_file(&self) -> PathBuf {
         self.dir.join("pluviation.h5")
@@ -242,6 +280,8 @@ pub enum StageKey {
         /// N, vibration cycles before the pull.
         cycles: u64,
     },
+    /// The unconfined vibration from a vibrated state (chains with `[unconfined]` only).
+    Unconfined,
 }
 
 impl StageKey {
@@ -252,6 +292,7 @@ impl StageKey {
             StageKey::Pluviation => "pluviation".into(),
             StageKey::Vibration => "vibration".into(),
             StageKey::Pull { cycles } => format!("pull_N{cycles}"),
+            StageKey::Unconfined => "unconfined".into(),
         }
     }
 
@@ -260,7 +301,7 @@ impl StageKey {
         match self {
             StageKey::Pluviation => None,
             StageKey::Vibration => Some(StageKey::Pluviation),
-            StageKey::Pull { .. } => Some(StageKey::Vibration),
+            StageKey::Pull { .. } | StageKey::Unconfined => Some(StageKey::Vibration),
         }
     }
 }
@@ -294,6 +335,9 @@ impl JobGraph {
         for (ci, c) in chains.iter().enumerate() {
             let mut stages = vec![StageKey::Pluviation, StageKey::Vibration];
             stages.extend(c.cycles.iter().map(|&n| StageKey::Pull { cycles: n }));
+            if c.unconfined.is_some() {
+                stages.push(StageKey::Unconfined);
+            }
             let first = jobs.len();
             for stage in stages {
                 let deps = stage
@@ -347,6 +391,12 @@ impl JobGraph {
                 .map(|&n| (c.vibration_file(n), c.vibration_hash()))
                 .collect(),
             StageKey::Pull { cycles } => vec![(c.pull_file(cycles), c.pull_hash())],
+            StageKey::Unconfined => c.unconfined.as_ref().map_or(Vec::new(), |u| {
+                u.keep
+                    .iter()
+                    .map(|&k| (c.unconfined_file(k), c.unconfined_hash()))
+                    .collect()
+            }),
         }
     }
 }

@@ -13,6 +13,8 @@ pub mod progress;
 pub mod runner;
 pub mod slurm;
 pub mod spec;
+pub mod unconfined;
+pub mod unconfined_spec;
 
 pub use runner::{RunError, job_ids, run, run_only, status};
 pub use spec::{PipelineError, PipelineSpec};

@@ -68,10 +68,12 @@ fn is_done(g: &JobGraph, j: usize) -> bool {
 /// vibration state at its N, which a vibration still on its way to a larger N has already
 /// written (a stored state is final: written whole, then renamed into place).
 fn input_stored(g: &JobGraph, j: usize) -> bool {
-    let StageKey::Pull { cycles } = g.jobs[j].stage else {
-        return false;
-    };
     let c = &g.chains[g.jobs[j].chain];
+    let cycles = match (g.jobs[j].stage, &c.unconfined) {
+        (StageKey::Pull { cycles }, _) => cycles,
+        (StageKey::Unconfined, Some(u)) => u.from_cycles,
+        _ => return false,
+    };
     matches!(
         probe(&c.vibration_file(cycles), &c.vibration_hash()),
         FileStatus::Valid(_)
@@ -99,7 +101,53 @@ fn create_dirs(chains: &[Chain]) -> Result<(), RunError> {
     Ok(())
 }
 
+/// Appends one attempt of a job to its chain's `clock.csv` (`stage,outcome,wall_s,finished_unix_s`):
+/// the wall time a run cost, summed over a job's attempts, survives the run's log. A clock that
+/// cannot be written costs the run nothing but a line.
+fn clock(c: &Chain, stage: StageKey, outcome: &str, wall_s: f64) {
+    use std::io::Write as _;
+    let path = c.dir.join("clock.csv");
+    let now = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    let line = format!("{},{outcome},{wall_s:.1},{now}\n", stage.name());
+    let header = !path.exists();
+    let written = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(&path)
+        .and_then(|mut f| {
+            if header {
+                f.write_all(b"stage,outcome,wall_s,finished_unix_s\n")?;
+            }
+            f.write_all(line.as_bytes())
+        });
+    if let Err(e) = written {
+        eprintln!(
+            "{}: the job clock could not be written: {e}",
+            path.display()
+        );
+    }
+}
+
 fn run_stage(
+    c: &Chain,
+    stage: StageKey,
+    spec: &PipelineSpec,
+    progress: &Progress,
+) -> Result<(), Stop> {
+    let t = std::time::Instant::now();
+    let result = run_stage_unclocked(c, stage, spec, progress);
+    let outcome = match &result {
+        Ok(()) => "done",
+        Err(Stop::Interrupted) => "interrupted",
+        Err(_) => "failed",
+    };
+    clock(c, stage, outcome, t.elapsed().as_secs_f64());
+    result
+}
+
+fn run_stage_unclocked(
     c: &Chain,
     stage: StageKey,
     spec: &PipelineSpec,
@@ -109,6 +157,7 @@ fn run_stage(
         StageKey::Pluviation => execute::pluviation(c, &spec.checkpoint, progress),
         StageKey::Vibration => execute::vibration(c, &spec.checkpoint, progress),
         StageKey::Pull { cycles } => execute::pull(c, cycles, &spec.checkpoint, progress),
+        StageKey::Unconfined => super::unconfined::unconfined(c, &spec.checkpoint, progress),
     }))
     .unwrap_or_else(|_| {
         Err(Stop::Failed(

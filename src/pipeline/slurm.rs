@@ -203,10 +203,11 @@ pub fn export(spec: &PipelineSpec, out: &Path, opts: &SlurmOptions) -> Result<Sl
         let jobs: Vec<usize> = (0..graph.jobs.len())
             .filter(|&j| graph.jobs[j].stage == stage)
             .collect();
-        debug_assert_eq!(jobs.len(), chains.len());
+        // Every chain has each stage, but the unconfined vibration only where its θ is named.
+        debug_assert!(jobs.len() <= chains.len());
         let time = match stage {
             StageKey::Pluviation => t_pluv.clone(),
-            StageKey::Vibration => t_vib.clone(),
+            StageKey::Vibration | StageKey::Unconfined => t_vib.clone(),
             StageKey::Pull { .. } => t_pull.clone(),
         };
         arrays.push(StageArray {

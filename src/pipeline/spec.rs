@@ -11,6 +11,7 @@
 //! [pluviation]  # tangle::stage::Pluviation (θ and seed come from the grid)
 //! [vibration]   # tangle::stage::Vibration (cycles = the grid's largest N)
 //! [pull]        # tangle::stage::Pull (container = the pluviation's)
+//! [unconfined]  # optional: super::unconfined_spec::UnconfinedSpec (the paper's last experiment)
 //! [checkpoint]  # every_cycles, every_seconds
 //! [slurm]       # tangle::pipeline::slurm::SlurmResources (optional)
 //! ```
@@ -207,6 +208,9 @@ pub struct PipelineSpec {
     /// Pull parameters.
     #[serde(default)]
     pub pull: Pull,
+    /// The unconfined vibration after the confined one (the paper's last experiment), if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub unconfined: Option<super::unconfined_spec::UnconfinedSpec>,
     /// Intermediate checkpoints.
     #[serde(default)]
     pub checkpoint: CheckpointPolicy,
@@ -288,6 +292,16 @@ impl PipelineSpec {
                 ));
             }
         }
+        if raw
+            .get("unconfined")
+            .and_then(|t| t.get("stage"))
+            .and_then(|t| t.get("cycles"))
+            .is_some()
+        {
+            return Err(
+                "[unconfined.stage] cycles cannot be set in a pipeline file: the unconfined vibration runs to the largest of [unconfined] keep".into(),
+            );
+        }
         toml::from_str(text).map_err(|e| e.to_string())
     }
 
@@ -327,6 +341,9 @@ impl PipelineSpec {
             return Err("[checkpoint] every_cycles must be >= 1".into());
         }
         self.vibration.cycles = *g.cycles.last().expect("non-empty");
+        if let Some(u) = &mut self.unconfined {
+            u.normalise(&g.cycles, &g.theta_deg)?;
+        }
         self.pull.container = self.pluviation.container;
         for point in self.grid_points() {
             let scene = self.scene_at(&point)?;
@@ -428,6 +445,20 @@ mod tests {
             "{e}"
         );
         assert_eq!(parse(grid).unwrap().vibration.cycles, 5);
+    }
+
+    #[test]
+    fn every_shipped_pipeline_loads() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("pipelines");
+        let mut n = 0;
+        for e in std::fs::read_dir(&dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.extension().is_some_and(|x| x == "toml") {
+                PipelineSpec::load(&p).unwrap_or_else(|e| panic!("{e}"));
+                n += 1;
+            }
+        }
+        assert!(n >= 10, "{n} pipelines");
     }
 
     #[test]

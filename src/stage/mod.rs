@@ -9,6 +9,7 @@ pub mod pull;
 pub mod record;
 pub mod run;
 pub mod settle;
+pub mod unconfined;
 pub mod vibration;
 
 pub use pluviation::{ExplicitStaple, Pluviation, PluviationError, PluviationRecord};
@@ -16,4 +17,5 @@ pub use pull::{Pull, PullRecord};
 pub use record::{Record, Series};
 pub use run::{Stage, StageContext, StageError, drive};
 pub use settle::Settling;
+pub use unconfined::{Unconfined, UnconfinedRecord};
 pub use vibration::{Vibration, VibrationRecord};

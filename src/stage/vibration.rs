@@ -174,7 +174,21 @@ impl Vibration {
         world: &mut World,
         rec: &mut VibrationRecord,
         stops: &[u64],
+        at_stop: impl FnMut(u64, &World, &VibrationRecord) -> bool,
+    ) -> Result<bool, Failure> {
+        self.run_observed(world, rec, stops, at_stop, |_| {})
+    }
+
+    /// [`Vibration::run`], also calling `on_sample(world)` after each sample is recorded (a
+    /// stage built on this one records its own columns beside the vibration's, sample for
+    /// sample: the unconfined vibration's footprint).
+    pub fn run_observed(
+        &self,
+        world: &mut World,
+        rec: &mut VibrationRecord,
+        stops: &[u64],
         mut at_stop: impl FnMut(u64, &World, &VibrationRecord) -> bool,
+        mut on_sample: impl FnMut(&World),
     ) -> Result<bool, Failure> {
         world.set_staple_model(self.staple_model);
         let t0 = self.start(world);
@@ -225,6 +239,7 @@ impl Vibration {
                 rec.top.push(top - z);
                 rec.entanglement
                     .observe(world, (world.time - t0) * self.frequency, slack);
+                on_sample(world);
             }
             k += 1;
             if stops.contains(&k) && !at_stop(k, world, rec) {

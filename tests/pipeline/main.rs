@@ -12,4 +12,5 @@ mod midway;
 mod resume;
 mod rigid;
 mod schema;
+mod unconfined;
 mod unstable;

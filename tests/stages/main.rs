@@ -6,4 +6,5 @@ mod hostile;
 mod pluviation;
 mod pull;
 mod toy;
+mod unconfined;
 mod vibration;

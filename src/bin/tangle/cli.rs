@@ -126,6 +126,22 @@ pub enum Command {
         #[arg(long)]
         one_way: bool,
     },
+    /// The reproduction report: the paper's nine claims judged on a run of
+    /// `pipelines/reproduce.toml`, with the quasi-static and finite-size checks; writes the
+    /// Markdown report and, in the folder of its stem, its figures and CSV tables.
+    Reproduce {
+        /// The reproduction grid's run folder (e.g. ../runs/reproduce).
+        main: PathBuf,
+        /// Run folders of the same beds pulled at other speeds (the quasi-static check).
+        #[arg(long = "speed", value_name = "DIR")]
+        speeds: Vec<PathBuf>,
+        /// Run folders of other bundle sizes (the finite-size check).
+        #[arg(long = "size", value_name = "DIR")]
+        sizes: Vec<PathBuf>,
+        /// The report (its figures and tables go to the folder of the same stem).
+        #[arg(long, default_value = "docs/reproduction.md")]
+        out: PathBuf,
+    },
     /// Force peaks of one curve (CSV with `extension_ratio,force_N`): a line per peak, then
     /// `peaks: K`.
     Peaks {

@@ -352,6 +352,31 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 .map_err(|e| BadInput(e.to_string()))?;
             print!("{report}");
         }
+        Command::Reproduce {
+            main,
+            speeds,
+            sizes,
+            out,
+        } => {
+            if !main.is_dir() {
+                return Err(BadInput(format!(
+                    "{}: no such run folder (run `make reproduce`, or `tangle run pipelines/reproduce.toml --out {}`)",
+                    main.display(),
+                    main.display()
+                ))
+                .into());
+            }
+            let inputs = tangle::analysis::reproduction_report::ReportInputs {
+                main,
+                speeds,
+                sizes,
+            };
+            let verdicts = tangle::analysis::reproduction_report::write_report(&inputs, &out)?;
+            for (n, v) in verdicts {
+                println!("claim {n}: {}", v.text());
+            }
+            println!("wrote {}", out.display());
+        }
         Command::Compare {
             reference,
             other,

@@ -1,0 +1,259 @@
+//! Claims 7–9 of the reproduction report (rates, force chains, unconfined vibration); the first
+//! six and the shared rules are in `claims.rs`.
+
+use super::claims::{
+    Claim, Verdict, above, angles, below, common_cycles, finite, paired, pending, pm, vibrated_end,
+};
+use super::reproduction::RunData;
+use crate::model_study::{difference_ci95, mean_ci95, paired_difference_ci95};
+use std::fmt::Write as _;
+
+/// Per-seed (formed, lost) per staple per cycle of angle θ over the vibration record's window
+/// between the last two kept N.
+fn vibration_rates(run: &RunData, theta: f64) -> (Vec<f64>, Vec<f64>, (u64, u64)) {
+    let (mut f, mut l, mut window) = (Vec::new(), Vec::new(), (0, 0));
+    for v in run.vibrations.iter().filter(|v| v.theta == theta) {
+        let [.., a, b] = v.kept[..] else { continue };
+        let r = v.track.rates_over(a as f64, b as f64);
+        if r.formed.is_finite() {
+            f.push(r.formed);
+            l.push(r.lost);
+            window = (a, b);
+        }
+    }
+    (f, l, window)
+}
+
+/// Claim 7: at steady state entanglement and disentanglement balance and stay active; θ = 90°
+/// slightly more active; during the pull θ = 20° rates are higher late in the pull.
+pub fn rates(run: &RunData) -> Claim {
+    const TITLE: &str = "At steady state entanglement and disentanglement balance, both active";
+    const PAPER: &str = "Fig. 11a: the net rate falls to zero at steady state (from about 3,000 cycles) as the balance of entanglement and disentanglement rates that both remain significant; slightly higher activity in θ = 90° bundles. Fig. 11b (N = 5,000, during the pull): both rates remain high at steady state, and are much higher for θ = 20° for u/L ~ 1 to 2.5.";
+    let ns = common_cycles(run);
+    if angles(run).is_none() || run.vibrations.iter().all(|v| v.kept.len() < 2) || ns.len() < 2 {
+        return pending(
+            7,
+            TITLE,
+            PAPER,
+            "vibration records of both angles and vibrated pulls",
+        );
+    }
+    let mut m = String::from(
+        "Vibration: rates per staple per cycle over the window between the last two kept N (half-U nets, every cycle).\n\n| θ | window | formed | lost | net (formed − lost) |\n|---|---|---|---|---|\n",
+    );
+    let mut ok = Vec::new();
+    let mut activity = Vec::new();
+    for th in [20.0, 90.0] {
+        let (f, l, (a, b)) = vibration_rates(run, th);
+        let net = paired_difference_ci95(&f, &l);
+        let fm = mean_ci95(&f);
+        let _ = writeln!(
+            m,
+            "| {th}° | N = {a}–{b} | {} | {} | {} |",
+            pm(fm),
+            pm(mean_ci95(&l)),
+            pm(net)
+        );
+        let balanced = net.0.is_finite() && (net.0.abs() <= net.1 || net.0.abs() < 0.1 * fm.0);
+        ok.push(balanced && above(fm));
+        activity.push(
+            f.iter()
+                .zip(&l)
+                .map(|(x, y)| 0.5 * (x + y))
+                .collect::<Vec<f64>>(),
+        );
+    }
+    let more90 = difference_ci95(&activity[1], &activity[0]);
+    let last = *ns.last().unwrap();
+    let pull_activity = |th: f64| -> Vec<f64> {
+        finite(
+            run.pulls_at(th, last)
+                .iter()
+                .map(|p| {
+                    let r = p.track.rates_over(0.5 * p.reach(), p.reach());
+                    0.5 * (r.formed + r.lost)
+                })
+                .collect(),
+        )
+    };
+    let (p20, p90) = (pull_activity(20.0), pull_activity(90.0));
+    let pull_diff = difference_ci95(&p20, &p90);
+    let reach = run
+        .pulls
+        .iter()
+        .map(|p| p.reach())
+        .fold(f64::INFINITY, f64::min);
+    let _ = writeln!(
+        m,
+        "\nActivity ½(formed + lost) per cycle, θ = 90° − θ = 20°: {} (Welch; the paper: slightly above 0).\n\nDuring the pull from N = {last}, over the second half of the pull (u/L {:.2}–{:.2}; the paper's u/L ~ 1–2.5 of a pull to 3), ½(formed + lost) per unit u/L: θ = 20° {}, θ = 90° {}, difference {} (the paper: θ = 20° much higher).",
+        pm(more90),
+        0.5 * reach,
+        reach,
+        pm(mean_ci95(&p20)),
+        pm(mean_ci95(&p90)),
+        pm(pull_diff)
+    );
+    let k = ok.iter().filter(|b| **b).count();
+    let verdict = if k == 2 && more90.0 > 0.0 && pull_diff.0 > 0.0 {
+        Verdict::Reproduced
+    } else if k > 0 {
+        Verdict::Partly
+    } else {
+        Verdict::Not
+    };
+    let reason = format!(
+        "balanced (net within its interval of 0, or under 10 % of the formed rate) and active (formed rate resolved above 0) for {k} of 2 angles; θ = 90° more active in vibration: {}; θ = 20° more active late in the pull: {}",
+        more90.0 > 0.0,
+        pull_diff.0 > 0.0
+    );
+    Claim {
+        number: 7,
+        title: TITLE,
+        paper: PAPER,
+        measured: m,
+        verdict,
+        reason,
+    }
+}
+
+/// Per-seed force-chain fraction at the largest force of angle θ after N cycles, by seed.
+fn chain_fraction(run: &RunData, theta: f64, n: u64) -> Vec<(u64, f64)> {
+    run.pulls_at(theta, n)
+        .iter()
+        .filter(|p| p.chain_fraction.is_finite())
+        .map(|p| (p.seed, p.chain_fraction))
+        .collect()
+}
+
+/// Claim 8: force chains more homogeneous for θ = 90° at N = 0, denser after vibration; the
+/// θ = 20° neck carries more load.
+pub fn force_chains(run: &RunData) -> Claim {
+    const TITLE: &str =
+        "Force chains: more homogeneous for θ = 90° at N = 0, denser after vibration";
+    const PAPER: &str = "Fig. 9: without vibration the tensile forces of θ = 90° bundles are distributed more homogeneously than in θ = 20° bundles (shorter chains, earlier localisation); after 5,000 cycles the networks of force chains are denser, and in θ = 20° bundles the staples of the neck carry more force than the rest, so the neck is stable and propagates.";
+    let Some(last) = vibrated_end(run) else {
+        return pending(
+            8,
+            TITLE,
+            PAPER,
+            "pulls of both angles at N = 0 and a vibrated N",
+        );
+    };
+    let vals = |v: &[(u64, f64)]| v.iter().map(|x| x.1).collect::<Vec<f64>>();
+    let mut m = String::from(
+        "Fraction of the staples in the force chain that carries 75 % of the summed backbone tension, at the pull's largest force.\n\n| θ | N = 0 | N = ",
+    );
+    let _ = writeln!(m, "{last} | vibrated − N = 0 (paired) |\n|---|---|---|---|");
+    let mut denser = Vec::new();
+    for th in [20.0, 90.0] {
+        let (a, b) = (chain_fraction(run, th, last), chain_fraction(run, th, 0));
+        let (x, y) = paired(&a, &b);
+        let d = paired_difference_ci95(&x, &y);
+        let _ = writeln!(
+            m,
+            "| {th}° | {} | {} | {} |",
+            pm(mean_ci95(&vals(&b))),
+            pm(mean_ci95(&vals(&a))),
+            pm(d)
+        );
+        denser.push(d.0 > 0.0);
+    }
+    let homog = difference_ci95(
+        &vals(&chain_fraction(run, 90.0, 0)),
+        &vals(&chain_fraction(run, 20.0, 0)),
+    );
+    let _ = writeln!(
+        m,
+        "\nAt N = 0, θ = 90° − θ = 20°: {} (Welch; a larger fraction is a more homogeneous load). The neck's share of the load is not measured (it needs the bundle's cross-section along the pull); the force-chain snapshots of `tangle analyze` show it (`analysis/figures/snapshots/`).",
+        pm(homog)
+    );
+    let parts = [homog.0 > 0.0, denser[0] && denser[1]];
+    let k = parts.iter().filter(|b| **b).count();
+    let verdict = if k > 0 { Verdict::Partly } else { Verdict::Not };
+    let reason = format!(
+        "θ = 90° more homogeneous at N = 0: {}; denser after vibration for both angles: {} (means); the neck is not assessed, so at most partly",
+        parts[0], parts[1]
+    );
+    Claim {
+        number: 8,
+        title: TITLE,
+        paper: PAPER,
+        measured: m,
+        verdict,
+        reason,
+    }
+}
+
+/// Claim 9: without side walls, vibration disentangles: ⟨T⟩ falls and the bundle spreads.
+pub fn unconfined(run: &RunData) -> Claim {
+    const TITLE: &str = "Without side walls, vibration disentangles";
+    const PAPER: &str = "Fig. 12 (experiments, 1,000 θ = 90° staples vibrated 36,000 cycles, then on a plate without walls at 20 Hz and 2 mm): the staples at the sides separate, and the bundle melts into a thin layer on the floor: disentanglement outpaces entanglement.";
+    let chains: Vec<_> = run
+        .unconfined
+        .iter()
+        .filter(|u| u.points.len() >= 2)
+        .collect();
+    if chains.is_empty() {
+        return pending(
+            9,
+            TITLE,
+            PAPER,
+            "an unconfined vibration ([unconfined] in the pipeline) with at least two kept states",
+        );
+    }
+    let mut m = String::from(
+        "| θ | seed | from N | unconfined cycles | ⟨T⟩ half-U | ⟨T⟩ per-leg | footprint (mm²) | spread radius (mm) |\n|---|---|---|---|---|---|---|---|\n",
+    );
+    let (mut dt, mut dt_leg, mut grow) = (Vec::new(), Vec::new(), Vec::new());
+    for u in &chains {
+        for p in &u.points {
+            let _ = writeln!(
+                m,
+                "| {}° | {} | {} | {} | {:.3} | {:.3} | {:.0} | {:.2} |",
+                u.theta,
+                u.seed,
+                u.from_cycles,
+                p.cycles,
+                p.t[0],
+                p.t[1],
+                p.footprint_m2 * 1e6,
+                p.spread_m * 1e3
+            );
+        }
+        let (a, b) = (u.points[0], *u.points.last().unwrap());
+        dt.push(b.t[0] - a.t[0]);
+        dt_leg.push(b.t[1] - a.t[1]);
+        grow.push(b.footprint_m2 / a.footprint_m2 - 1.0);
+    }
+    let (t, tl, g) = (mean_ci95(&dt), mean_ci95(&dt_leg), mean_ci95(&grow));
+    let _ = writeln!(
+        m,
+        "\nFrom the bed just freed to the last kept state, over {} chains: ⟨T⟩ change {} (half-U), {} (per-leg); footprint growth {} (fraction).",
+        chains.len(),
+        pm(t),
+        pm(tl),
+        pm(g)
+    );
+    let verdict = if below(t) && above(g) {
+        Verdict::Reproduced
+    } else if t.0 < 0.0 && g.0 > 0.0 {
+        Verdict::Partly
+    } else {
+        Verdict::Not
+    };
+    let reason = format!(
+        "⟨T⟩ falls: {} (resolved: {}); the bundle spreads: {} (resolved: {})",
+        t.0 < 0.0,
+        below(t),
+        g.0 > 0.0,
+        above(g)
+    );
+    Claim {
+        number: 9,
+        title: TITLE,
+        paper: PAPER,
+        measured: m,
+        verdict,
+        reason,
+    }
+}

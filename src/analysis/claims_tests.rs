@@ -1,0 +1,201 @@
+//! The claims' rules on made-up runs: data shaped as the paper describes is judged reproduced,
+//! the same data with the effect reversed is judged not, and missing data is pending.
+
+use super::claims::{self, Verdict};
+use super::claims_more;
+use super::reproduction::{PullData, RunData, UnconfinedData, UnconfinedPoint, VibrationData};
+use super::tracking::EntanglementTrack;
+
+const NS: [u64; 5] = [0, 10, 100, 300, 1000];
+
+/// A pull whose strengths have ⟨ln F⟩ = `ln_f` exactly, ⟨T⟩ at rest `t0`, and a tracked ⟨T⟩
+/// rising linearly by `rise` over u/L 0–1.
+fn pull(theta: f64, seed: u64, cycles: u64, ln_f: f64, t0: f64, rise: f64) -> PullData {
+    let f = ln_f.exp();
+    let at: Vec<f64> = (0..=20).map(|k| k as f64 * 0.05).collect();
+    let mean_t: Vec<f64> = at.iter().map(|u| t0 + rise * u).collect();
+    let n = at.len();
+    PullData {
+        theta,
+        seed,
+        cycles,
+        strengths: vec![f * 0.1f64.exp(), f * (-0.1f64).exp()],
+        strength_at: vec![0.2, 0.6],
+        el2: 1.0,
+        ratio: at.clone(),
+        force: vec![f; n],
+        track: EntanglementTrack {
+            interval: 0.05,
+            at,
+            mean_t,
+            formed: vec![0.5; n],
+            lost: vec![0.5; n],
+            last: Vec::new(),
+        },
+        snapshots: vec![(0.0, [t0, t0 + 0.1]), (1.0, [t0 + rise, t0 + rise + 0.1])],
+        chain_fraction: 0.3,
+        max_force: f,
+        speed: 0.0035,
+    }
+}
+
+/// A run of both angles, 3 seeds, the N above: strength and ⟨T⟩ as functions of (θ, N),
+/// with a small seed-to-seed scatter.
+fn run(strength: impl Fn(f64, u64) -> f64, t: impl Fn(f64, u64) -> f64) -> RunData {
+    let mut r = RunData::default();
+    for theta in [20.0, 90.0] {
+        for seed in 1..=3 {
+            let jitter = 0.02 * seed as f64;
+            for n in NS {
+                r.pulls.push(pull(
+                    theta,
+                    seed,
+                    n,
+                    strength(theta, n) + jitter,
+                    t(theta, n) + jitter,
+                    0.5,
+                ));
+            }
+        }
+    }
+    r
+}
+
+/// Paper-shaped: θ = 90° stronger and more entangled at N = 0, θ = 20° overtakes by N = 100;
+/// ⟨T⟩ rises fastest between 100 and 1,000, θ = 20° below θ = 90° throughout.
+fn paper_like() -> RunData {
+    run(
+        |th, n| {
+            let lg = ((1 + n) as f64).log10();
+            if th == 90.0 {
+                -5.0 + 0.3 * lg
+            } else {
+                -6.0 + 1.0 * lg
+            }
+        },
+        |th, n| {
+            let base = if th == 90.0 { 2.0 } else { 0.5 };
+            let gain = if th == 90.0 { 3.2 } else { 2.5 };
+            // A step between N = 100 and 1,000.
+            base * if n >= 1000 {
+                gain
+            } else if n >= 300 {
+                1.0 + 0.6 * (gain - 1.0)
+            } else {
+                1.0 + 0.02 * n as f64 / 100.0
+            }
+        },
+    )
+}
+
+#[test]
+fn paper_shaped_data_is_judged_reproduced() {
+    let r = paper_like();
+    assert_eq!(claims::strength_at_rest(&r).verdict, Verdict::Reproduced);
+    assert_eq!(claims::crossover(&r).verdict, Verdict::Reproduced);
+    let c4 = claims::entanglement_vs_cycles(&r);
+    assert_eq!(c4.verdict, Verdict::Reproduced, "{}", c4.reason);
+    // Growth ×2.5 (20°) against ×3.2 (90°): θ = 20° is not the more sensitive here.
+    assert_eq!(claims::entanglement_growth(&r).verdict, Verdict::Not);
+}
+
+#[test]
+fn reversed_data_is_judged_not_reproduced() {
+    // The angles swapped: θ = 20° stronger at N = 0 and weaker later.
+    let r = run(
+        |th, n| {
+            let lg = ((1 + n) as f64).log10();
+            if th == 20.0 {
+                -5.0 + 0.3 * lg
+            } else {
+                -6.0 + 1.0 * lg
+            }
+        },
+        |th, _| if th == 20.0 { 2.0 } else { 1.0 },
+    );
+    assert_eq!(claims::strength_at_rest(&r).verdict, Verdict::Not);
+    assert_eq!(claims::crossover(&r).verdict, Verdict::Not);
+    assert_eq!(claims::entanglement_vs_cycles(&r).verdict, Verdict::Not);
+}
+
+#[test]
+fn missing_runs_are_pending_not_guessed() {
+    let empty = RunData::default();
+    for c in [
+        claims::strength_at_rest(&empty),
+        claims::crossover(&empty),
+        claims::lognormal_best(&empty),
+        claims::entanglement_vs_cycles(&empty),
+        claims::entanglement_growth(&empty),
+        claims::entanglement_during_pull(&empty),
+        claims_more::rates(&empty),
+        claims_more::force_chains(&empty),
+        claims_more::unconfined(&empty),
+    ] {
+        assert_eq!(c.verdict, Verdict::Pending, "claim {}", c.number);
+    }
+}
+
+#[test]
+fn growth_matching_the_paper_and_a_rising_pull_are_reproduced() {
+    let r = run(
+        |_, _| -5.0,
+        |th, n| {
+            let gain = if th == 20.0 { 6.0 } else { 2.6 };
+            if n == 1000 { gain } else { 1.0 }
+        },
+    );
+    let c5 = claims::entanglement_growth(&r);
+    assert_eq!(c5.verdict, Verdict::Reproduced, "{}", c5.reason);
+    // Every pull rises by 0.5 over u/L 0–1 (N = 0 rises; the vibrated ones end apart: 6.5
+    // against 3.1), so the pull claim holds only in part.
+    let c6 = claims::entanglement_during_pull(&r);
+    assert_eq!(c6.verdict, Verdict::Partly, "{}", c6.reason);
+}
+
+#[test]
+fn steady_rates_balance_and_an_unconfined_bundle_that_spreads_disentangles() {
+    let mut r = paper_like();
+    for theta in [20.0, 90.0] {
+        for seed in 1..=3u64 {
+            let mut track = EntanglementTrack::every(1.0);
+            for k in 0..=1000 {
+                track.at.push(k as f64);
+                track.mean_t.push(3.0);
+                let a = if theta == 90.0 { 0.06 } else { 0.05 } + 0.001 * seed as f64;
+                track.formed.push(if k == 0 { f64::NAN } else { a });
+                track.lost.push(if k == 0 { f64::NAN } else { a });
+            }
+            r.vibrations.push(VibrationData {
+                theta,
+                seed,
+                kept: NS.to_vec(),
+                track,
+            });
+        }
+    }
+    let c7 = claims_more::rates(&r);
+    // Balanced and active for both, θ = 90° more active; the pulls' rates are equal (0.5 per
+    // 0.05 u/L for both angles), so θ = 20° is not more active late in the pull.
+    assert_eq!(c7.verdict, Verdict::Partly, "{}", c7.reason);
+    for seed in 1..=3u64 {
+        let p = |cycles, t, footprint| UnconfinedPoint {
+            cycles,
+            t: [t, t],
+            footprint_m2: footprint,
+            spread_m: 0.0,
+        };
+        let s = seed as f64 * 0.01;
+        r.unconfined.push(UnconfinedData {
+            theta: 90.0,
+            seed,
+            from_cycles: 1000,
+            points: vec![p(0, 3.0, 6e-4), p(100, 1.5 + s, 1.2e-3 + s * 1e-4)],
+        });
+    }
+    assert_eq!(claims_more::unconfined(&r).verdict, Verdict::Reproduced);
+    for u in &mut r.unconfined {
+        u.points.reverse();
+    }
+    assert_eq!(claims_more::unconfined(&r).verdict, Verdict::Not);
+}

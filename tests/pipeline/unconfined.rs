@@ -1,0 +1,107 @@
+//! The unconfined vibration as a pipeline job: its states are kept at the listed cycle counts,
+//! carry their stage's record and follow the documented schema, and a run killed with SIGKILL
+//! inside it resumes from its checkpoint bit-identical to an uninterrupted one.
+
+use crate::common::*;
+use crate::midway::{modified, run_until};
+use std::time::Duration;
+
+const CHAIN: &str = "theta090.0_seed1";
+
+#[test]
+fn an_unconfined_vibration_killed_inside_resumes_bit_identically() {
+    let pipeline = input("good/tiny_unconfined.toml");
+    let a = temp_dir("unconfined-a");
+    let out = run_states(&pipeline, &a);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let chain = a.join(CHAIN);
+    for k in [0, 2, 4] {
+        let s =
+            tangle::checkpoint::read_state(&chain.join(format!("unconfined_K{k:06}.h5"))).unwrap();
+        assert_eq!(s.meta.cycles, k);
+        assert!(
+            s.world
+                .boundaries
+                .iter()
+                .filter(|b| b.role == tangle::boundary::BoundaryRole::SideWall)
+                .all(|b| !b.active),
+            "K = {k}: the side walls are gone"
+        );
+        let rec = <tangle::stage::UnconfinedRecord as tangle::stage::Record>::from_state(&s.series);
+        assert_eq!(rec.footprint_area.len(), 8 * k as usize, "K = {k}");
+    }
+    assert!(!chain.join("unconfined_checkpoint.h5").exists());
+
+    let b = temp_dir("unconfined-b");
+    let ck = b.join(CHAIN).join("unconfined_checkpoint.h5");
+    let mut child =
+        run_until(&pipeline, &b, &ck, None).expect("the run reaches the unconfined stage");
+    std::thread::sleep(Duration::from_secs_f64(0.05));
+    let killed = child.try_wait().unwrap().is_none();
+    if killed {
+        child.kill().unwrap();
+    }
+    child.wait().unwrap();
+    println!(
+        "killed inside the unconfined vibration: {killed}; checkpoint {:?}",
+        modified(&ck)
+    );
+    let again = run_states(&pipeline, &b);
+    let stdout = String::from_utf8_lossy(&again.stdout);
+    assert!(again.status.success(), "{stdout}");
+    if killed {
+        assert!(
+            stdout.contains("unconfined vibration: from unconfined cycle"),
+            "{stdout}"
+        );
+    }
+    assert!(assert_same_files(&a, &b, "") >= 6);
+    let report = validate_schema(&a);
+    assert!(report.contains(" 0 failed"), "{report}");
+
+    // The reproduction report reads this run: the unconfined claim is judged (one seed, one
+    // angle: the others are pending), its figure and the pull table are written.
+    let md = a.join("report").join("reproduction.md");
+    std::fs::create_dir_all(md.parent().unwrap()).unwrap();
+    let out = tangle()
+        .arg("reproduce")
+        .arg(&a)
+        .arg("--out")
+        .arg(&md)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(stdout.contains("claim 1: pending"), "{stdout}");
+    assert!(!stdout.contains("claim 9: pending"), "{stdout}");
+    let text = std::fs::read_to_string(&md).unwrap();
+    assert!(text.contains("## 9. Without side walls"), "{text}");
+    let table = std::fs::read_to_string(a.join("report/reproduction/pulls.csv")).unwrap();
+    assert_eq!(
+        table.lines().count(),
+        3,
+        "a header and the pulls at N = 0 and 3:\n{table}"
+    );
+    assert!(a.join("report/reproduction/fig12_unconfined.png").is_file());
+    // A folder that is not a run is bad input.
+    let bad = tangle()
+        .arg("reproduce")
+        .arg(a.join("nowhere"))
+        .output()
+        .unwrap();
+    assert_eq!(
+        bad.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&bad.stderr)
+    );
+}
