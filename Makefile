@@ -128,25 +128,30 @@ paper: build pyenv
 ## of this 2-core machine, see the file), then the quasi-static check (the same θ = 90° beds,
 ## linked in, pulled at half and double speed) and the finite-size check (50, 300 and 1,000
 ## staples), then regenerates the report. Each run resumes where it stopped; Ctrl-C is safe.
+## Jobs whose measurement the committed digests hold (docs/reproduction/digests, written by
+## the report) are left out, so the grid goes on from a fresh machine without the states:
+## run `make reproduce-report` and commit the report before a machine goes away.
 REPRODUCE_RUNS ?= ../runs
+REPRODUCE_DIGESTS := --digests docs/reproduction/digests
 REPRODUCE_SIZES := 50 300 1000
 reproduce: build pyenv
-	TANGLE_PYTHON=$(CURDIR)/.venv/bin/python $(TANGLE) run pipelines/reproduce.toml --out $(REPRODUCE_RUNS)/reproduce
+	TANGLE_PYTHON=$(CURDIR)/.venv/bin/python $(TANGLE) run pipelines/reproduce.toml --out $(REPRODUCE_RUNS)/reproduce $(REPRODUCE_DIGESTS)
 	@for s in half double; do \
 	  bash tools/link_beds.sh $(REPRODUCE_RUNS)/reproduce $(REPRODUCE_RUNS)/reproduce_speed_$$s 'theta090.0_*' 0 100 && \
-	  TANGLE_PYTHON=$(CURDIR)/.venv/bin/python $(TANGLE) run pipelines/reproduce_speed_$$s.toml --out $(REPRODUCE_RUNS)/reproduce_speed_$$s || exit $$?; \
+	  TANGLE_PYTHON=$(CURDIR)/.venv/bin/python $(TANGLE) run pipelines/reproduce_speed_$$s.toml --out $(REPRODUCE_RUNS)/reproduce_speed_$$s $(REPRODUCE_DIGESTS) || exit $$?; \
 	done
 	@for n in $(REPRODUCE_SIZES); do \
-	  TANGLE_PYTHON=$(CURDIR)/.venv/bin/python $(TANGLE) run pipelines/reproduce_size$$n.toml --out $(REPRODUCE_RUNS)/reproduce_size$$n || exit $$?; \
+	  TANGLE_PYTHON=$(CURDIR)/.venv/bin/python $(TANGLE) run pipelines/reproduce_size$$n.toml --out $(REPRODUCE_RUNS)/reproduce_size$$n $(REPRODUCE_DIGESTS) || exit $$?; \
 	done
 	@$(MAKE) --no-print-directory reproduce-report
 
 ## make reproduce-report: docs/reproduction.md, its figures and tables from the stored runs
-## alone (minutes; what is not run yet is reported as pending).
+## and, for jobs whose states this machine no longer has, the committed digests
+## (docs/reproduction/digests/); minutes; what is not run yet is reported as pending.
 reproduce-report: build
-	$(TANGLE) reproduce $(REPRODUCE_RUNS)/reproduce \
-	  $(foreach s,half double,--speed $(REPRODUCE_RUNS)/reproduce_speed_$(s)) \
-	  $(foreach n,$(REPRODUCE_SIZES),--size $(REPRODUCE_RUNS)/reproduce_size$(n)) \
+	$(TANGLE) reproduce pipelines/reproduce.toml --runs $(REPRODUCE_RUNS) \
+	  $(foreach s,half double,--speed pipelines/reproduce_speed_$(s).toml) \
+	  $(foreach n,$(REPRODUCE_SIZES),--size pipelines/reproduce_size$(n).toml) \
 	  --out docs/reproduction.md
 
 ## make lammps-golden: regenerate tests/golden/ from LAMMPS (installs mpich and a venv).

@@ -11,10 +11,11 @@ use super::tables::files;
 use super::tracking::EntanglementTrack;
 use crate::checkpoint::{StateFile, read_state};
 use crate::stage::unconfined::{footprint_area, spread_radius};
+use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 /// One finished pull and the snapshots of its run.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct PullData {
     /// Crown–leg angle, degrees.
     pub theta: f64,
@@ -23,25 +24,34 @@ pub struct PullData {
     /// Vibration cycles N before the pull.
     pub cycles: u64,
     /// Strength values F_s (peaks of the paper's rule), N.
+    #[serde(with = "super::json_float")]
     pub strengths: Vec<f64>,
     /// u/L of each strength value.
+    #[serde(with = "super::json_float")]
     pub strength_at: Vec<f64>,
     /// E·l², N (the paper's force scale).
+    #[serde(with = "super::json_float")]
     pub el2: f64,
     /// u/L of each force sample.
+    #[serde(with = "super::json_float")]
     pub ratio: Vec<f64>,
     /// Bundle force at each sample, N.
+    #[serde(with = "super::json_float")]
     pub force: Vec<f64>,
     /// The pull's entanglement record (half-U nets, every 0.05 u/L).
     pub track: EntanglementTrack,
     /// ⟨T⟩ [half-U, per-leg] at each snapshot, by u/L (u/L = 0: the bed at rest before the pull).
+    #[serde(with = "super::json_float")]
     pub snapshots: Vec<(f64, [f64; 2])>,
     /// Fraction of the staples in the force chain carrying 75 % of the tension at the largest
     /// force (NaN without that record).
+    #[serde(with = "super::json_float")]
     pub chain_fraction: f64,
     /// The largest force of the pull, N.
+    #[serde(with = "super::json_float")]
     pub max_force: f64,
     /// Speed of each rod set, m/s.
+    #[serde(with = "super::json_float")]
     pub speed: f64,
 }
 
@@ -110,7 +120,7 @@ impl PullData {
 }
 
 /// One chain's confined vibration: its longest stored history.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct VibrationData {
     /// Crown–leg angle, degrees.
     pub theta: f64,
@@ -123,20 +133,23 @@ pub struct VibrationData {
 }
 
 /// One unconfined vibration state.
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Copy, Default, Serialize, Deserialize)]
 pub struct UnconfinedPoint {
     /// Unconfined cycles done.
     pub cycles: u64,
     /// ⟨T⟩ [half-U, per-leg].
+    #[serde(with = "super::json_float")]
     pub t: [f64; 2],
     /// Footprint, m² ([`footprint_area`]).
+    #[serde(with = "super::json_float")]
     pub footprint_m2: f64,
     /// Spread radius, m ([`spread_radius`]).
+    #[serde(with = "super::json_float")]
     pub spread_m: f64,
 }
 
 /// One chain's unconfined vibration.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct UnconfinedData {
     /// Crown–leg angle, degrees.
     pub theta: f64,
@@ -149,7 +162,7 @@ pub struct UnconfinedData {
 }
 
 /// The bed as pluviated.
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Copy, Default, Serialize, Deserialize)]
 pub struct BedData {
     /// Crown–leg angle, degrees.
     pub theta: f64,
@@ -158,10 +171,13 @@ pub struct BedData {
     /// Staples in the bed.
     pub staples: usize,
     /// Bed height H_95 over the crown length.
+    #[serde(with = "super::json_float")]
     pub height_crowns: f64,
     /// Packing fraction.
+    #[serde(with = "super::json_float")]
     pub packing: f64,
     /// ⟨T⟩ [half-U, per-leg].
+    #[serde(with = "super::json_float")]
     pub t: [f64; 2],
 }
 
@@ -235,6 +251,28 @@ fn track_of(s: &StateFile, group: &str, progress: &str) -> EntanglementTrack {
         .unwrap_or_default()
 }
 
+/// Samples of a force curve kept for the figures (the strengths and the largest force come
+/// from the whole curve first): enough to draw it, and a digest stays small.
+pub const CURVE_POINTS: usize = 2000;
+
+/// Every k-th sample of the curve (u/L, F), k the smallest that keeps at most `max` of them,
+/// and always the last (the pull's reach).
+fn thinned(ratio: Vec<f64>, force: Vec<f64>, max: usize) -> (Vec<f64>, Vec<f64>) {
+    let n = ratio.len().min(force.len());
+    if n <= max {
+        return (ratio, force);
+    }
+    let k = n.div_ceil(max - 1);
+    let keep: Vec<usize> = (0..n)
+        .step_by(k)
+        .chain(((n - 1) % k != 0).then_some(n - 1))
+        .collect();
+    (
+        keep.iter().map(|&i| ratio[i]).collect(),
+        keep.iter().map(|&i| force[i]).collect(),
+    )
+}
+
 fn pull_data(path: &Path, chain: &Path, o: &AnalysisOptions) -> anyhow::Result<PullData> {
     let s = read_state(path)?;
     let w = &s.world;
@@ -269,6 +307,8 @@ fn pull_data(path: &Path, chain: &Path, o: &AnalysisOptions) -> anyhow::Result<P
         snapshots.push((snap.meta.extension_ratio, mean_t_both(&snap, o)));
     }
     snapshots.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let max_force = force.iter().copied().fold(0.0, f64::max);
+    let (ratio, force) = thinned(ratio, force, CURVE_POINTS);
     Ok(PullData {
         theta: s.meta.theta_deg,
         seed: s.meta.seed,
@@ -276,7 +316,7 @@ fn pull_data(path: &Path, chain: &Path, o: &AnalysisOptions) -> anyhow::Result<P
         strengths,
         strength_at,
         el2: w.model.youngs_modulus * w.model.reference_staple.crown_length.powi(2),
-        max_force: force.iter().copied().fold(0.0, f64::max),
+        max_force,
         speed: g
             .column("speed")
             .and_then(|v| v.first().copied())
@@ -308,48 +348,109 @@ fn bed_data(path: &Path, o: &AnalysisOptions) -> anyhow::Result<BedData> {
     })
 }
 
-/// Wall seconds summed over a chain's `clock.csv` (0 without one).
-fn clock_seconds(chain: &Path) -> f64 {
-    std::fs::read_to_string(chain.join("clock.csv"))
-        .map(|text| {
-            text.lines()
-                .skip(1)
-                .filter_map(|l| l.split(',').nth(2)?.parse::<f64>().ok())
-                .sum()
-        })
-        .unwrap_or(0.0)
+/// One job's measurement, with the configuration hash of the states it was measured on (the
+/// job graph's, so a changed pipeline does not reuse it) and the wall seconds the job cost.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Measured<T> {
+    /// The states' `config_hash`.
+    pub hash: String,
+    /// Wall seconds of the job, summed over its attempts (the chain's `clock.csv`; 0 unknown).
+    #[serde(with = "super::json_float")]
+    pub wall_s: f64,
+    /// What was measured.
+    pub data: T,
 }
 
-/// Measures every stored state of the run folder `dir` that the report uses (missing stages are
-/// simply absent); the nets counted are both kinds, reciprocal as in the paper.
-pub fn gather(dir: &Path) -> anyhow::Result<RunData> {
-    let o = AnalysisOptions::default();
-    debug_assert_eq!(o.nets, NetKind::HalfU);
-    let chains = crate::pipeline::job::chain_dirs(dir)
-        .map_err(|e| anyhow::anyhow!("{}: {e} (is it a run folder?)", dir.display()))?;
-    let mut run = RunData {
-        dir: dir.to_path_buf(),
-        ..RunData::default()
-    };
-    for chain in &chains {
-        run.wall_s += clock_seconds(chain);
-        if let Some(p) = files(chain, "pluviation").first() {
-            run.beds.push(bed_data(p, &o)?);
-        }
-        for f in files(chain, "pull_N") {
-            let name = f
-                .file_name()
-                .unwrap_or_default()
-                .to_string_lossy()
-                .into_owned();
-            if !name.contains("_u") {
-                run.pulls.push(pull_data(&f, chain, &o)?);
+/// Everything the report uses from one chain: what [`measure_chain`] finds in its folder, or
+/// what a digest kept of it (`super::reproduction_digest`).
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+pub struct ChainData {
+    /// The chain's folder name (`theta090.0_seed1`).
+    pub chain: String,
+    /// The pluviated bed.
+    pub bed: Option<Measured<BedData>>,
+    /// The confined vibration history.
+    pub vibration: Option<Measured<VibrationData>>,
+    /// The finished pulls, by N.
+    pub pulls: Vec<Measured<PullData>>,
+    /// The unconfined vibration.
+    pub unconfined: Option<Measured<UnconfinedData>>,
+}
+
+/// Wall seconds of each job of a chain, by stage name, summed over the attempts in its
+/// `clock.csv` (empty without one).
+fn clock_seconds(chain: &Path) -> std::collections::BTreeMap<String, f64> {
+    let mut m = std::collections::BTreeMap::new();
+    if let Ok(text) = std::fs::read_to_string(chain.join("clock.csv")) {
+        for l in text.lines().skip(1) {
+            let mut f = l.split(',');
+            if let (Some(stage), Some(w)) = (f.next(), f.nth(1).and_then(|w| w.parse::<f64>().ok()))
+            {
+                *m.entry(stage.to_string()).or_insert(0.0) += w;
             }
         }
-        let vib = files(chain, "vibration_N");
-        if let Some(last) = vib.last() {
-            let s = read_state(last)?;
-            run.vibrations.push(VibrationData {
+    }
+    m
+}
+
+/// The states among `paths` that exist and carry `hash`; the others that exist (an earlier
+/// configuration's) are named in `stale`.
+fn current(paths: Vec<PathBuf>, hash: &str, stale: &mut Vec<String>) -> Vec<PathBuf> {
+    paths
+        .into_iter()
+        .filter(|p| p.is_file())
+        .filter(|p| match crate::checkpoint::read_meta(p) {
+            Ok(m) if m.config_hash == hash => true,
+            _ => {
+                stale.push(p.display().to_string());
+                false
+            }
+        })
+        .collect()
+}
+
+/// Measures the stored states of `chain` that the report uses and that its current
+/// configuration made (missing stages are absent; states of another configuration are skipped
+/// and their paths pushed to `stale`); the nets counted are both kinds, reciprocal as in the
+/// paper.
+pub fn measure_chain(
+    chain: &crate::pipeline::job::Chain,
+    stale: &mut Vec<String>,
+) -> anyhow::Result<ChainData> {
+    let o = AnalysisOptions::default();
+    debug_assert_eq!(o.nets, NetKind::HalfU);
+    let dir = &chain.dir;
+    let clock = clock_seconds(dir);
+    let wall = |stage: &str| clock.get(stage).copied().unwrap_or(0.0);
+    let mut data = ChainData {
+        chain: chain.name(),
+        ..ChainData::default()
+    };
+    let hash = chain.pluviation_hash();
+    if let Some(p) = current(vec![chain.pluviation_file()], &hash, stale).first() {
+        data.bed = Some(Measured {
+            data: bed_data(p, &o)?,
+            hash,
+            wall_s: wall("pluviation"),
+        });
+    }
+    let hash = chain.pull_hash();
+    for &n in &chain.cycles {
+        let f = chain.pull_file(n);
+        if !current(vec![f.clone()], &hash, stale).is_empty() {
+            data.pulls.push(Measured {
+                data: pull_data(&f, dir, &o)?,
+                hash: hash.clone(),
+                wall_s: wall(&format!("pull_N{n}")),
+            });
+        }
+    }
+    let hash = chain.vibration_hash();
+    let vib = current(files(dir, "vibration_N"), &hash, stale);
+    if let Some(last) = vib.last() {
+        let s = read_state(last)?;
+        data.vibration = Some(Measured {
+            data: VibrationData {
                 theta: s.meta.theta_deg,
                 seed: s.meta.seed,
                 kept: vib
@@ -357,29 +458,65 @@ pub fn gather(dir: &Path) -> anyhow::Result<RunData> {
                     .filter_map(|p| crate::checkpoint::read_meta(p).ok().map(|m| m.cycles))
                     .collect(),
                 track: track_of(&s, "vibration", "cycle"),
+            },
+            hash,
+            wall_s: wall("vibration"),
+        });
+    }
+    let hash = chain.unconfined_hash();
+    let unc = current(files(dir, "unconfined_K"), &hash, stale);
+    if !unc.is_empty() {
+        let mut u = UnconfinedData::default();
+        for f in &unc {
+            let s = read_state(f)?;
+            u.theta = s.meta.theta_deg;
+            u.seed = s.meta.seed;
+            let config: serde_json::Value = serde_json::from_str(&s.meta.config)
+                .map_err(|e| anyhow::anyhow!("{}: stored configuration: {e}", f.display()))?;
+            u.from_cycles = config["unconfined"]["from_cycles"].as_u64().unwrap_or(0);
+            u.points.push(UnconfinedPoint {
+                cycles: s.meta.cycles,
+                t: mean_t_both(&s, &o),
+                footprint_m2: footprint_area(&s.world),
+                spread_m: spread_radius(&s.world),
             });
         }
-        let unc = files(chain, "unconfined_K");
-        if !unc.is_empty() {
-            let mut data = UnconfinedData::default();
-            for f in &unc {
-                let s = read_state(f)?;
-                data.theta = s.meta.theta_deg;
-                data.seed = s.meta.seed;
-                let config: serde_json::Value = serde_json::from_str(&s.meta.config)
-                    .map_err(|e| anyhow::anyhow!("{}: stored configuration: {e}", f.display()))?;
-                data.from_cycles = config["unconfined"]["from_cycles"].as_u64().unwrap_or(0);
-                data.points.push(UnconfinedPoint {
-                    cycles: s.meta.cycles,
-                    t: mean_t_both(&s, &o),
-                    footprint_m2: footprint_area(&s.world),
-                    spread_m: spread_radius(&s.world),
-                });
-            }
-            data.points.sort_by_key(|p| p.cycles);
-            run.unconfined.push(data);
-        }
+        u.points.sort_by_key(|p| p.cycles);
+        data.unconfined = Some(Measured {
+            data: u,
+            hash,
+            wall_s: wall("unconfined"),
+        });
     }
-    run.pull_speed = run.pulls.first().map_or(0.0, |p| p.speed);
-    Ok(run)
+    Ok(data)
+}
+
+impl RunData {
+    /// The run of folder `dir` made of the chains' measurements (in the chains' order).
+    pub fn from_chains(dir: &Path, chains: &[ChainData]) -> Self {
+        let mut run = RunData {
+            dir: dir.to_path_buf(),
+            ..RunData::default()
+        };
+        for c in chains {
+            if let Some(b) = &c.bed {
+                run.beds.push(b.data);
+                run.wall_s += b.wall_s;
+            }
+            for p in &c.pulls {
+                run.pulls.push(p.data.clone());
+                run.wall_s += p.wall_s;
+            }
+            if let Some(v) = &c.vibration {
+                run.vibrations.push(v.data.clone());
+                run.wall_s += v.wall_s;
+            }
+            if let Some(u) = &c.unconfined {
+                run.unconfined.push(u.data.clone());
+                run.wall_s += u.wall_s;
+            }
+        }
+        run.pull_speed = run.pulls.first().map_or(0.0, |p| p.speed);
+        run
+    }
 }

@@ -3,23 +3,22 @@
 //! quasi-static check of the pull speed and the finite-size check.
 
 use super::claims::{Claim, Verdict, pm};
-use super::collected::symlog;
-use super::figures::{BLUE, Curve, Plot, RED, save};
-use super::reproduction::{RunData, gather};
+use super::reproduction::RunData;
+use super::reproduction_digest::{Gathered, Source, gather};
 use super::tables::write;
 use crate::model_study::{mean_ci95, paired_difference_ci95};
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-/// The run folders a report reads.
-#[derive(Debug, Clone, Default)]
+/// The runs a report reads.
+#[derive(Debug, Clone)]
 pub struct ReportInputs {
-    /// The reproduction grid's run folder.
-    pub main: PathBuf,
+    /// The reproduction grid.
+    pub main: Source,
     /// Runs of the same beds pulled at other speeds (the quasi-static check).
-    pub speeds: Vec<PathBuf>,
+    pub speeds: Vec<Source>,
     /// Runs of other bundle sizes (the finite-size check).
-    pub sizes: Vec<PathBuf>,
+    pub sizes: Vec<Source>,
 }
 
 /// Every claim, in the issue's order.
@@ -36,16 +35,6 @@ pub fn all_claims(run: &RunData) -> Vec<Claim> {
         b::force_chains(run),
         b::unconfined(run),
     ]
-}
-
-fn color(theta: f64) -> Option<usize> {
-    if theta == 90.0 {
-        Some(BLUE)
-    } else if theta == 20.0 {
-        Some(RED)
-    } else {
-        None
-    }
 }
 
 /// The per-pull table (`pulls.csv`).
@@ -74,288 +63,6 @@ fn pulls_csv(run: &RunData) -> String {
         );
     }
     s
-}
-
-/// Mean over seeds, and 95 % half-width, of `f` per N of angle θ: points for a figure.
-fn per_n(
-    run: &RunData,
-    theta: f64,
-    f: impl Fn(&super::reproduction::PullData) -> f64,
-) -> (Vec<(f64, f64)>, Vec<f64>) {
-    run.cycles_of(theta)
-        .into_iter()
-        .filter_map(|n| {
-            let v: Vec<f64> = run
-                .pulls_at(theta, n)
-                .iter()
-                .map(|p| f(p))
-                .filter(|x| x.is_finite())
-                .collect();
-            let (m, h) = mean_ci95(&v);
-            m.is_finite()
-                .then_some(((symlog(n as f64), m), if h.is_finite() { h } else { 0.0 }))
-        })
-        .unzip()
-}
-
-fn plot(title: &str, x: &str, y: &str, curves: Vec<Curve>) -> Plot {
-    Plot {
-        title: title.into(),
-        x_label: x.into(),
-        y_label: y.into(),
-        curves,
-        y_range: None,
-    }
-}
-
-/// Mean of the tracked ⟨T⟩ or of the rates over windows of `w` u/L, over the pulls given.
-fn windows(
-    pulls: &[&super::reproduction::PullData],
-    w: f64,
-    value: impl Fn(&super::reproduction::PullData, f64, f64) -> f64,
-) -> Vec<(f64, f64)> {
-    let reach = pulls
-        .iter()
-        .map(|p| p.reach())
-        .fold(f64::INFINITY, f64::min);
-    if !reach.is_finite() {
-        return Vec::new();
-    }
-    (0..(reach / w).floor() as usize)
-        .filter_map(|k| {
-            let (a, b) = (k as f64 * w, (k + 1) as f64 * w);
-            let v: Vec<f64> = pulls
-                .iter()
-                .map(|p| value(p, a, b))
-                .filter(|x| x.is_finite())
-                .collect();
-            (!v.is_empty()).then(|| (0.5 * (a + b), v.iter().sum::<f64>() / v.len() as f64))
-        })
-        .collect()
-}
-
-/// The figures that mirror the paper's, into `dir`; returns their names and captions.
-fn figures(run: &RunData, dir: &Path) -> anyhow::Result<Vec<(String, String)>> {
-    let mut out = Vec::new();
-    let thetas = run.thetas();
-    let last = |th: f64| run.cycles_of(th).last().copied().unwrap_or(0);
-    let mut save_as = |name: &str, caption: String, p: Plot| -> anyhow::Result<()> {
-        save(&p, &dir.join(name))?;
-        out.push((name.to_string(), caption));
-        Ok(())
-    };
-    // Figs. 4 and 8: ⟨ln(F_s/E·l²)⟩ against N.
-    let curves = thetas
-        .iter()
-        .map(|&th| {
-            let (points, error) = per_n(run, th, |p| p.mean_ln() - p.el2.ln());
-            Curve {
-                label: format!("θ = {th}°"),
-                points,
-                markers: true,
-                error: Some(error),
-                color: color(th),
-            }
-        })
-        .collect();
-    save_as(
-        "fig4_8_strength_vs_N",
-        "⟨ln(F_s/E·l²)⟩ against N (mean over seeds ± 95 %), as the paper's Figs. 4 and 8.".into(),
-        plot(
-            "Strength against vibration",
-            "log10(1 + N)",
-            "<ln(F_s / E l^2)>",
-            curves,
-        ),
-    )?;
-    // Fig. 6: force against extension, N = 0 and the largest N, seed of the first pull.
-    for &th in &thetas {
-        let curves = [0, last(th)]
-            .iter()
-            .filter_map(|&n| {
-                let p = run.pulls_at(th, n).into_iter().next()?;
-                Some(Curve {
-                    label: format!("N = {n}, seed {}", p.seed),
-                    points: p
-                        .ratio
-                        .iter()
-                        .copied()
-                        .zip(p.force.iter().map(|f| 1e3 * f))
-                        .collect(),
-                    ..Curve::default()
-                })
-            })
-            .collect();
-        save_as(
-            &format!("fig6_force_extension_theta{th}"),
-            format!(
-                "Force against u/L, θ = {th}°, N = 0 and N = {}, as the paper's Fig. 6b, c.",
-                last(th)
-            ),
-            plot(
-                &format!("Force-extension, θ = {th}°"),
-                "u/L",
-                "F (mN)",
-                curves,
-            ),
-        )?;
-    }
-    // Fig. 7: CDF of the pooled strengths of θ = 90° with the four fits.
-    for n in [0, last(90.0)] {
-        let pooled = run.pooled_strengths(90.0, n);
-        if pooled.len() < 3 {
-            continue;
-        }
-        let (x, y) = super::fits::empirical_cdf(&pooled);
-        let mut curves = vec![Curve {
-            label: format!("{} peaks", pooled.len()),
-            points: x
-                .iter()
-                .copied()
-                .map(|v| v * 1e3)
-                .zip(y.iter().copied())
-                .collect(),
-            markers: true,
-            ..Curve::default()
-        }];
-        for f in super::fits::fit_all(&pooled) {
-            curves.push(Curve {
-                label: format!("{} R² = {:.3}", f.law.name(), f.r_squared),
-                points: x
-                    .iter()
-                    .map(|&v| (v * 1e3, f.law.cdf(&f.params, v)))
-                    .collect(),
-                ..Curve::default()
-            });
-        }
-        let mut p = plot(
-            &format!("CDF of strength, θ = 90°, N = {n}"),
-            "F_s (mN)",
-            "CDF",
-            curves,
-        );
-        p.y_range = Some((0.0, 1.0));
-        save_as(
-            &format!("fig7_cdf_theta90_N{n}"),
-            format!(
-                "CDF of the peak forces of θ = 90° at N = {n}, pooled over seeds, with the four fits (paper Fig. 7)."
-            ),
-            p,
-        )?;
-    }
-    // Fig. 10c: ⟨T⟩ at rest against N, both nets.
-    let mut curves = Vec::new();
-    for &th in &thetas {
-        for (k, net) in ["half-U", "per-leg"].into_iter().enumerate() {
-            let (points, error) = per_n(run, th, |p| p.t_at(0.0).map_or(f64::NAN, |t| t[k]));
-            curves.push(Curve {
-                label: format!("θ = {th}°, {net}"),
-                points,
-                markers: k == 0,
-                error: Some(error),
-                color: color(th),
-            });
-        }
-    }
-    save_as("fig10c_T_vs_N", "⟨T⟩ at rest (u/L = 0 snapshot) against N, both net definitions (markers: half-U; line: per-leg), as the paper's Fig. 10c.".into(),
-        plot("Entanglement against vibration", "log10(1 + N)", "<T>", curves))?;
-    // Fig. 10d: tracked ⟨T⟩ against u/L, N = 0 and the largest N.
-    let mut curves = Vec::new();
-    for &th in &thetas {
-        for n in [0, last(th)] {
-            let points = windows(&run.pulls_at(th, n), 0.05, |p, a, b| {
-                p.mean_tracked_t_between(a, b)
-            });
-            curves.push(Curve {
-                label: format!("θ = {th}°, N = {n}"),
-                points,
-                markers: n == 0,
-                color: color(th),
-                ..Curve::default()
-            });
-        }
-    }
-    save_as("fig10d_T_vs_u", "⟨T⟩ (half-U, the pull's record every 0.05 u/L) against u/L, mean over seeds, N = 0 (markers) and the largest N (line), as the paper's Fig. 10d.".into(),
-        plot("Entanglement during the pull", "u/L", "<T>", curves))?;
-    // Fig. 11a: rates against N (windows between kept N), Fig. 11b: against u/L.
-    let mut curves = Vec::new();
-    for &th in &thetas {
-        let vibs: Vec<_> = run.vibrations.iter().filter(|v| v.theta == th).collect();
-        let kept = vibs.first().map(|v| v.kept.clone()).unwrap_or_default();
-        for (what, pick) in [("formed", 0usize), ("lost", 1), ("net", 2)] {
-            let points = kept
-                .windows(2)
-                .filter_map(|w| {
-                    let v: Vec<f64> = vibs
-                        .iter()
-                        .map(|x| {
-                            let r = x.track.rates_over(w[0] as f64, w[1] as f64);
-                            [r.formed, r.lost, r.net][pick]
-                        })
-                        .filter(|x| x.is_finite())
-                        .collect();
-                    (!v.is_empty())
-                        .then(|| (symlog(w[1] as f64), v.iter().sum::<f64>() / v.len() as f64))
-                })
-                .collect();
-            curves.push(Curve {
-                label: format!("θ = {th}°, {what}"),
-                points,
-                markers: pick == 0,
-                color: color(th),
-                ..Curve::default()
-            });
-        }
-    }
-    save_as("fig11a_rates_vs_N", "Entanglements formed, lost and net per staple per cycle, over the windows between kept N (plotted at the window's end), mean over seeds, as the paper's Fig. 11a.".into(),
-        plot("Entanglement rates against vibration", "log10(1 + N)", "per staple per cycle", curves))?;
-    let mut curves = Vec::new();
-    for &th in &thetas {
-        for (what, pick) in [("formed", 0usize), ("lost", 1)] {
-            let points = windows(&run.pulls_at(th, last(th)), 0.2, |p, a, b| {
-                let r = p.track.rates_over(a, b);
-                if pick == 0 { r.formed } else { r.lost }
-            });
-            curves.push(Curve {
-                label: format!("θ = {th}°, {what}"),
-                points,
-                markers: pick == 0,
-                color: color(th),
-                ..Curve::default()
-            });
-        }
-    }
-    save_as("fig11b_rates_vs_u", "Entanglements formed and lost per staple per unit u/L during the pull from the largest N, over 0.2 u/L windows, mean over seeds, as the paper's Fig. 11b.".into(),
-        plot("Entanglement rates during the pull", "u/L", "per staple per unit u/L", curves))?;
-    // Fig. 12: the unconfined vibration.
-    if !run.unconfined.is_empty() {
-        let mut curves = Vec::new();
-        for u in &run.unconfined {
-            let a0 = u.points.first().map_or(1.0, |p| p.footprint_m2);
-            curves.push(Curve {
-                label: format!("⟨T⟩ half-U, seed {}", u.seed),
-                points: u
-                    .points
-                    .iter()
-                    .map(|p| (symlog(p.cycles as f64), p.t[0]))
-                    .collect(),
-                markers: true,
-                ..Curve::default()
-            });
-            curves.push(Curve {
-                label: format!("footprint / initial, seed {}", u.seed),
-                points: u
-                    .points
-                    .iter()
-                    .map(|p| (symlog(p.cycles as f64), p.footprint_m2 / a0))
-                    .collect(),
-                ..Curve::default()
-            });
-        }
-        save_as("fig12_unconfined", "The unconfined vibration: ⟨T⟩ (markers) and the footprint over its initial value (lines) against the unconfined cycles, as the paper's Fig. 12.".into(),
-            plot("Unconfined vibration", "log10(1 + K)", "<T>, footprint ratio", curves))?;
-    }
-    Ok(out)
 }
 
 /// The quasi-static check: each speed run paired with the main run by (θ, seed, N), over the
@@ -483,43 +190,70 @@ fn size_section(main: &RunData, runs: &[RunData]) -> String {
     s
 }
 
+/// What the reader must know before the verdicts: where the protocol departs from the paper's.
+const CAVEATS: &str = "**Where the protocol departs from the paper's.** (1) The vibration runs rigid staples (77x cheaper per cycle at 100 staples); the paired study of issue 22 ([`accuracy/rigid_vs_flexible.md`](accuracy/rigid_vs_flexible.md)) found rigid 100-staple beds looser as pluviated and, after 10 cycles, a denser θ = 20° bed and ⟨T⟩ lower by 0.1–0.4 per staple (unresolved over 3 seeds), so the vibrated states here carry that model error. Pluviation and pulls are flexible, the paper's model. (2) The vibration is at 20 Hz (Γ ≈ 4), not the experiments' 30 Hz (why: [pipeline.md](pipeline.md)); the paper's DEM frequency is not stated. (3) The bed is smaller and lower than the paper's (see the finite-size check), and the pull shorter in u/L (the rods start closer). (4) ⟨T⟩ \"at rest\" is counted on the pull's u/L = 0 snapshot (the bed settled, rods in, side walls just removed); the vibration's own record counts the bed in motion, and serves only the rates.\n\n";
+
 /// Writes the report to `md` (e.g. `docs/reproduction.md`) and its tables and figures to the
 /// folder beside it of the same stem (`docs/reproduction/`); returns the verdicts.
 pub fn write_report(inputs: &ReportInputs, md: &Path) -> anyhow::Result<Vec<(u8, Verdict)>> {
-    let main = gather(&inputs.main)?;
-    let speeds = inputs
-        .speeds
-        .iter()
-        .filter(|d| d.is_dir())
-        .map(|d| gather(d))
-        .collect::<anyhow::Result<Vec<_>>>()?;
-    let sizes = inputs
-        .sizes
-        .iter()
-        .filter(|d| d.is_dir())
-        .map(|d| gather(d))
-        .collect::<anyhow::Result<Vec<_>>>()?;
     let dir = md.with_extension("");
     std::fs::create_dir_all(&dir)?;
+    let digests = dir.join("digests");
+    let mut stale = Vec::new();
+    let mut sources = [0usize; 2];
+    let mut measure = |src: &Source| -> anyhow::Result<RunData> {
+        let g: Gathered = gather(src, &digests)?;
+        sources[0] += g.from_states;
+        sources[1] += g.from_digests;
+        stale.extend(g.stale);
+        Ok(g.run)
+    };
+    let main = measure(&inputs.main)?;
+    let has_any = |r: &RunData| !r.beds.is_empty() || !r.pulls.is_empty();
+    let mut speeds = Vec::new();
+    for src in &inputs.speeds {
+        speeds.push(measure(src)?);
+    }
+    speeds.retain(has_any);
+    let mut sizes = Vec::new();
+    for src in &inputs.sizes {
+        sizes.push(measure(src)?);
+    }
+    sizes.retain(has_any);
+    for s in &stale {
+        eprintln!("skipped, made by another configuration or analysis: {s}");
+    }
     let rel = dir
         .file_name()
         .map_or("reproduction".into(), |n| n.to_string_lossy().into_owned());
     let claims = all_claims(&main);
-    let figs = figures(&main, &dir)?;
+    let mut figs = super::reproduction_figures::figures(&main, &dir)?;
+    figs.extend(super::reproduction_figures::force_chain_snapshots(
+        &main, &dir,
+    )?);
     let staples = main.beds.first().map_or(0, |b| b.staples);
     let mut s = String::from(
         "# Reproduction of the paper's simulations\n\nGenerated by `make reproduce` (`tangle reproduce`) from the stored runs; do not edit by hand. Each section sets one of the paper's claims (section III) beside tangle's measurement: means over seeds with 95 % intervals (Student's t; differences between angles Welch, between N of one chain paired by seed), a verdict by the rule stated, and why.\n\n",
     );
     let _ = writeln!(
         s,
-        "**Scale.** {} staples per bundle in `{}` ({} beds, {} finished pulls); the paper's bundles have 1,000 staples. Pulls to u/L = {:.2}. Why this scale, and its cost: `pipelines/reproduce.toml`. Wall time of the jobs so far (the chains' `clock.csv`): {:.1} h on this machine.\n",
+        "**Scale.** {} staples per bundle in `{}` (pluviated beds: {}, finished pulls: {}); the paper's bundles have 1,000 staples. {} Why this scale, and its cost: `pipelines/reproduce.toml`. Wall time of the jobs so far (the chains' `clock.csv`): {:.1} h on this machine.\n",
         staples,
         main.dir.display(),
         main.beds.len(),
         main.pulls.len(),
-        main.pulls.iter().map(|p| p.reach()).fold(0.0, f64::max),
+        match main.pulls.iter().map(|p| p.reach()).reduce(f64::max) {
+            Some(u) => format!("Pulls to u/L = {u:.2}."),
+            None => "No pull has finished yet.".into(),
+        },
         main.wall_s / 3600.0
     );
+    let _ = writeln!(
+        s,
+        "**Sources.** {} jobs measured on the states in the run folders, {} taken from the digests in [`{rel}/digests/`]({rel}/digests/) (what an earlier machine measured on states this one no longer has: runs are deterministic, so a rerun would store the same states; each digest item carries its states' configuration hash and is dropped when the pipeline changes).\n",
+        sources[0], sources[1]
+    );
+    s.push_str(CAVEATS);
     s.push_str("| claim | verdict |\n|---|---|\n");
     for c in &claims {
         let _ = writeln!(s, "| {}. {} | {} |", c.number, c.title, c.verdict.text());
@@ -553,12 +287,14 @@ pub fn write_report(inputs: &ReportInputs, md: &Path) -> anyhow::Result<Vec<(u8,
     s.push_str(&size_section(&main, &sizes));
     s.push_str("## Figures\n\n");
     for (name, caption) in &figs {
-        let _ = writeln!(
-            s,
-            "- [`{name}.png`]({rel}/{name}.png) ({rel}/{name}.svg): {caption}"
-        );
+        let svg = if dir.join(format!("{name}.svg")).is_file() {
+            format!(" ([svg]({rel}/{name}.svg))")
+        } else {
+            String::new()
+        };
+        let _ = writeln!(s, "- [`{name}.png`]({rel}/{name}.png){svg}: {caption}");
     }
-    s.push_str("\nThe force-chain snapshots of the paper's Fig. 9 are rendered by `tangle analyze` into the run folder's `analysis/figures/snapshots/`.\n\nTables: `pulls.csv` (one row per pull), `verdicts.csv`.\n");
+    s.push_str("\nTables: `pulls.csv` (one row per pull), `verdicts.csv`.\n");
     write(&dir.join("pulls.csv"), &pulls_csv(&main))?;
     write(&dir.join("verdicts.csv"), &verdicts)?;
     write(md, &s)?;

@@ -21,14 +21,19 @@ pub const TRACKED_NETS: NetKind = NetKind::HalfU;
 #[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct EntanglementTrack {
     /// Interval between records, in the progress variable (cycles or u/L); 0: not tracked.
+    #[serde(with = "super::json_float")]
     pub interval: f64,
     /// Progress at each record (multiples of `interval`).
+    #[serde(with = "super::json_float")]
     pub at: Vec<f64>,
     /// ⟨T⟩ at each record.
+    #[serde(with = "super::json_float")]
     pub mean_t: Vec<f64>,
     /// Partners formed per staple since the previous record (NaN for the first).
+    #[serde(with = "super::json_float")]
     pub formed: Vec<f64>,
     /// Partners lost per staple since the previous record (NaN for the first).
+    #[serde(with = "super::json_float")]
     pub lost: Vec<f64>,
     /// Every staple's partner list at the last record, ascending.
     pub last: Vec<Vec<u32>>,

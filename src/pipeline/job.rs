@@ -331,15 +331,27 @@ impl JobGraph {
     /// The graph of `spec`'s chains under `out`.
     pub fn new(spec: &PipelineSpec, out: &Path) -> Self {
         let chains = Chain::expand(spec, out);
+        let stages = chains
+            .iter()
+            .map(|c| {
+                let mut stages = vec![StageKey::Pluviation, StageKey::Vibration];
+                stages.extend(c.cycles.iter().map(|&n| StageKey::Pull { cycles: n }));
+                if c.unconfined.is_some() {
+                    stages.push(StageKey::Unconfined);
+                }
+                stages
+            })
+            .collect();
+        Self::from_stages(chains, stages)
+    }
+
+    /// The graph of these chains with these stages each (in run order; a stage's input stage,
+    /// where it has one, must be among its chain's).
+    pub fn from_stages(chains: Vec<Chain>, stages: Vec<Vec<StageKey>>) -> Self {
         let mut jobs: Vec<Job> = Vec::new();
-        for (ci, c) in chains.iter().enumerate() {
-            let mut stages = vec![StageKey::Pluviation, StageKey::Vibration];
-            stages.extend(c.cycles.iter().map(|&n| StageKey::Pull { cycles: n }));
-            if c.unconfined.is_some() {
-                stages.push(StageKey::Unconfined);
-            }
+        for (ci, list) in stages.into_iter().enumerate() {
             let first = jobs.len();
-            for stage in stages {
+            for stage in list {
                 let deps = stage
                     .input()
                     .and_then(|d| jobs[first..].iter().position(|j| j.stage == d))

@@ -9,6 +9,7 @@ pub mod execute;
 pub mod files;
 pub mod job;
 pub mod lock;
+pub mod measured;
 pub mod progress;
 pub mod runner;
 pub mod slurm;
@@ -16,5 +17,5 @@ pub mod spec;
 pub mod unconfined;
 pub mod unconfined_spec;
 
-pub use runner::{RunError, job_ids, run, run_only, status};
+pub use runner::{RunError, job_ids, run, run_measured, run_only, status};
 pub use spec::{PipelineError, PipelineSpec};

@@ -168,11 +168,26 @@ fn run_stage_unclocked(
 
 /// Runs (or resumes) everything; returns the number of jobs executed.
 pub fn run(spec: &PipelineSpec, out: &Path, jobs: usize) -> Result<usize, RunError> {
+    run_measured(spec, out, jobs, &std::collections::BTreeSet::new())
+}
+
+/// Runs (or resumes) everything but the jobs in `measured` (ids `<chain>/<stage>`) whose states
+/// no other job needs ([`super::measured::without_measured`]); returns the number of jobs
+/// executed.
+pub fn run_measured(
+    spec: &PipelineSpec,
+    out: &Path,
+    jobs: usize,
+    measured: &std::collections::BTreeSet<String>,
+) -> Result<usize, RunError> {
     std::fs::create_dir_all(out)
         .map_err(|e| RunError::BadInput(format!("{}: cannot create: {e}", out.display())))?;
     let _lock = Lock::acquire(&folder_lock(out), &mut |m| println!("{m}"))
         .map_err(|e| RunError::BadInput(e.to_string()))?;
-    let graph = JobGraph::new(spec, out);
+    let (graph, left_out) = super::measured::without_measured(JobGraph::new(spec, out), measured);
+    if left_out > 0 {
+        println!("{left_out} stages measured already (digests), left out");
+    }
     for j in 0..graph.jobs.len() {
         let path = job_lock(&graph, j);
         if let Some(holder) = Lock::live_holder(&path) {
@@ -320,6 +335,35 @@ pub fn run_only(spec: &PipelineSpec, out: &Path, id: &str) -> Result<usize, RunE
     }
 }
 
+/// The order in which ready jobs start: the pluviations (minutes, they unlock the rest); the
+/// pulls at the smallest N (a pull waits for its chain's whole vibration, so these start as
+/// each vibration ends); the vibrations; the pulls at the largest N; the unconfined
+/// vibrations; the other pulls ascending in N. Ties go seed by seed, every angle of a seed
+/// before the next seed. So a grid stopped early, or run a few hours at a time on machines
+/// that do not keep its states (`tangle run --digests`), holds whole comparisons — both angles
+/// of a seed at N = 0, then at the largest N — rather than every pull of its first chain. The
+/// states do not depend on it.
+fn priority(graph: &JobGraph, k: usize) -> (usize, u64, usize) {
+    let job = &graph.jobs[k];
+    let c = &graph.chains[job.chain];
+    let tier = match job.stage {
+        StageKey::Pluviation => 0,
+        StageKey::Vibration => 2,
+        StageKey::Unconfined => 4,
+        StageKey::Pull { cycles } => {
+            let ns = &c.cycles;
+            if Some(&cycles) == ns.first() {
+                1
+            } else if Some(&cycles) == ns.last() {
+                3
+            } else {
+                5 + ns.iter().position(|&n| n == cycles).unwrap_or(0)
+            }
+        }
+    };
+    (tier, c.seed, job.chain)
+}
+
 /// Jobs run again because an input was damaged.
 #[derive(Debug, Default)]
 struct Rerun {
@@ -360,9 +404,11 @@ fn worker(
                     }
                 }
                 // Once a stop is requested nothing new starts; running jobs save and return.
-                let next = (0..states.len()).find(|&k| {
-                    states[k] == State::Pending && deps(k).all(|d| states[d] == State::Done)
-                });
+                let next = (0..states.len())
+                    .filter(|&k| {
+                        states[k] == State::Pending && deps(k).all(|d| states[d] == State::Done)
+                    })
+                    .min_by_key(|&k| priority(graph, k));
                 if let Some(k) = next.filter(|_| !crate::interrupt::requested()) {
                     states[k] = State::Running;
                     break k;
@@ -476,4 +522,49 @@ pub fn status(spec: &PipelineSpec, out: &Path) -> Vec<String> {
         }
     }
     lines
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ready_jobs_start_breadth_first() {
+        let mut spec = PipelineSpec::parse(
+            "[grid]\ntheta_deg = [20.0, 90.0]\ncycles = [0, 2, 5, 9]\nseeds = [1, 2]\n",
+        )
+        .unwrap();
+        spec.normalise().unwrap();
+        let g = JobGraph::new(&spec, Path::new("out"));
+        let mut order: Vec<usize> = (0..g.jobs.len()).collect();
+        order.sort_by_key(|&k| priority(&g, k));
+        let ids: Vec<String> = order.iter().map(|&k| g.id(k)).collect();
+        let expected = [
+            "theta020.0_seed1/pluviation",
+            "theta090.0_seed1/pluviation",
+            "theta020.0_seed2/pluviation",
+            "theta090.0_seed2/pluviation",
+            "theta020.0_seed1/pull_N0",
+            "theta090.0_seed1/pull_N0",
+            "theta020.0_seed2/pull_N0",
+            "theta090.0_seed2/pull_N0",
+            "theta020.0_seed1/vibration",
+            "theta090.0_seed1/vibration",
+            "theta020.0_seed2/vibration",
+            "theta090.0_seed2/vibration",
+            "theta020.0_seed1/pull_N9",
+            "theta090.0_seed1/pull_N9",
+            "theta020.0_seed2/pull_N9",
+            "theta090.0_seed2/pull_N9",
+            "theta020.0_seed1/pull_N2",
+            "theta090.0_seed1/pull_N2",
+            "theta020.0_seed2/pull_N2",
+            "theta090.0_seed2/pull_N2",
+            "theta020.0_seed1/pull_N5",
+            "theta090.0_seed1/pull_N5",
+            "theta020.0_seed2/pull_N5",
+            "theta090.0_seed2/pull_N5",
+        ];
+        assert_eq!(ids, expected);
+    }
 }

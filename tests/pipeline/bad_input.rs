@@ -106,6 +106,8 @@ fn truncated_or_foreign_state_files_are_set_aside_and_recomputed_bit_identical()
             && !k.starts_with("analysis")
             && !k.contains(".view.")
             && !k.ends_with("xdmf")
+            // The job clock logs every attempt, this rerun's too.
+            && !k.ends_with("clock.csv")
         {
             assert!(after.get(k) == Some(v), "{k} was changed");
         }

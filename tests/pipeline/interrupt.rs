@@ -68,8 +68,8 @@ fn sigterm_saves_a_checkpoint_and_the_resumed_run_is_bit_identical() {
         "the stop came before the vibration ended"
     );
     assert!(
-        !b.join("theta090.0_seed2/pluviation.h5").exists(),
-        "no new stage starts after the stop"
+        !b.join("theta090.0_seed2/vibration_N000000.h5").exists(),
+        "no new stage starts after the stop (seed 2's vibration comes next)"
     );
 
     let again = run(&pipeline, &b);

@@ -68,23 +68,29 @@ fn an_unconfined_vibration_killed_inside_resumes_bit_identically() {
     // angle: the others are pending), its figure and the pull table are written.
     let md = a.join("report").join("reproduction.md");
     std::fs::create_dir_all(md.parent().unwrap()).unwrap();
-    let out = tangle()
-        .arg("reproduce")
-        .arg(&a)
-        .arg("--out")
-        .arg(&md)
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{stdout}\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let source = format!("{}={}", pipeline.display(), a.display());
+    let report = |source: &str| {
+        let out = tangle()
+            .arg("reproduce")
+            .arg(source)
+            .arg("--out")
+            .arg(&md)
+            .output()
+            .unwrap();
+        let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+        assert!(
+            out.status.success(),
+            "{stdout}\n{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        stdout
+    };
+    let stdout = report(&source);
     assert!(stdout.contains("claim 1: pending"), "{stdout}");
     assert!(!stdout.contains("claim 9: pending"), "{stdout}");
     let text = std::fs::read_to_string(&md).unwrap();
     assert!(text.contains("## 9. Without side walls"), "{text}");
+    assert!(text.contains(" 0 taken from the digests"), "{text}");
     let table = std::fs::read_to_string(a.join("report/reproduction/pulls.csv")).unwrap();
     assert_eq!(
         table.lines().count(),
@@ -92,10 +98,52 @@ fn an_unconfined_vibration_killed_inside_resumes_bit_identically() {
         "a header and the pulls at N = 0 and 3:\n{table}"
     );
     assert!(a.join("report/reproduction/fig12_unconfined.png").is_file());
-    // A folder that is not a run is bad input.
+
+    // With the states gone (a fresh machine), the digests it wrote give the same report.
+    let digest = a.join(format!(
+        "report/reproduction/digests/tiny-unconfined/{CHAIN}.json"
+    ));
+    assert!(digest.is_file());
+    let verdicts = std::fs::read_to_string(a.join("report/reproduction/verdicts.csv")).unwrap();
+    let gone = a.join("states-gone");
+    std::fs::create_dir_all(&gone).unwrap();
+    std::fs::rename(&chain, gone.join(CHAIN)).unwrap();
+    let again = report(&source);
+    assert_eq!(again, stdout);
+    let text = std::fs::read_to_string(&md).unwrap();
+    assert!(text.contains("0 jobs measured on the states"), "{text}");
+    assert_eq!(
+        std::fs::read_to_string(a.join("report/reproduction/pulls.csv")).unwrap(),
+        table
+    );
+    assert_eq!(
+        std::fs::read_to_string(a.join("report/reproduction/verdicts.csv")).unwrap(),
+        verdicts
+    );
+
+    // And a run told about the digests has nothing left to do on this fresh folder.
+    let rerun = tangle()
+        .args(["run"])
+        .arg(&pipeline)
+        .arg("--out")
+        .arg(&a)
+        .arg("--digests")
+        .arg(a.join("report/reproduction/digests"))
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&rerun.stdout);
+    assert!(rerun.status.success(), "{stdout}");
+    assert!(
+        stdout.contains("measured already (digests), left out"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("nothing to do"), "{stdout}");
+    assert!(!chain.join("pluviation.h5").exists());
+
+    // A pipeline that does not exist is bad input.
     let bad = tangle()
         .arg("reproduce")
-        .arg(a.join("nowhere"))
+        .arg(a.join("nowhere.toml"))
         .output()
         .unwrap();
     assert_eq!(

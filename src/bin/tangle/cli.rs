@@ -29,6 +29,11 @@ pub enum Command {
         /// what a SLURM task runs. No analysis afterwards.
         #[arg(long, value_name = "JOB")]
         only: Option<String>,
+        /// Leave out the jobs that the reproduction digests under DIR (e.g.
+        /// docs/reproduction/digests, written by `tangle reproduce`) have measured, unless a job
+        /// that runs needs their states: a grid of days goes on from another machine.
+        #[arg(long, value_name = "DIR", conflicts_with = "only")]
+        digests: Option<PathBuf>,
     },
     /// Lists the pipeline's job ids (`<chain>/<stage>`), in run order.
     Jobs {
@@ -128,17 +133,22 @@ pub enum Command {
     },
     /// The reproduction report: the paper's nine claims judged on a run of
     /// `pipelines/reproduce.toml`, with the quasi-static and finite-size checks; writes the
-    /// Markdown report and, in the folder of its stem, its figures and CSV tables.
+    /// Markdown report and, in the folder of its stem, its figures, CSV tables and the digests
+    /// that keep each job's measurement once its states are gone.
     Reproduce {
-        /// The reproduction grid's run folder (e.g. ../runs/reproduce).
-        main: PathBuf,
-        /// Run folders of the same beds pulled at other speeds (the quasi-static check).
-        #[arg(long = "speed", value_name = "DIR")]
-        speeds: Vec<PathBuf>,
-        /// Run folders of other bundle sizes (the finite-size check).
-        #[arg(long = "size", value_name = "DIR")]
-        sizes: Vec<PathBuf>,
-        /// The report (its figures and tables go to the folder of the same stem).
+        /// The reproduction grid: `PIPELINE[=RUN_FOLDER]` (the run folder defaults to
+        /// `<runs>/<pipeline name>`), e.g. pipelines/reproduce.toml.
+        main: String,
+        /// The same beds pulled at other speeds (the quasi-static check), `PIPELINE[=RUN_FOLDER]`.
+        #[arg(long = "speed", value_name = "PIPELINE")]
+        speeds: Vec<String>,
+        /// Other bundle sizes (the finite-size check), `PIPELINE[=RUN_FOLDER]`.
+        #[arg(long = "size", value_name = "PIPELINE")]
+        sizes: Vec<String>,
+        /// Folder of the run folders.
+        #[arg(long, default_value = "../runs")]
+        runs: PathBuf,
+        /// The report (its figures, tables and digests go to the folder of the same stem).
         #[arg(long, default_value = "docs/reproduction.md")]
         out: PathBuf,
     },

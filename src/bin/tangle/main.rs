@@ -175,6 +175,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             out,
             jobs,
             only,
+            digests,
         } => {
             let spec = load_pipeline(&pipeline)?;
             let out = out.unwrap_or_else(|| Path::new("runs").join(&spec.name));
@@ -196,8 +197,22 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     Err(e) => Err(e.into()),
                 };
             }
-            match tangle::pipeline::run(&spec, &out, jobs) {
+            let measured = match &digests {
+                Some(d) => {
+                    let (m, stale) =
+                        tangle::analysis::reproduction_digest::measured_jobs(&spec, &out, d)
+                            .map_err(|e| BadInput(e.to_string()))?;
+                    for s in stale {
+                        eprintln!("not counted as measured: {s}");
+                    }
+                    m
+                }
+                None => Default::default(),
+            };
+            match tangle::pipeline::run_measured(&spec, &out, jobs, &measured) {
                 Ok(0) if out.join("analysis/summary.md").exists() => {}
+                // A fresh machine with every job in the digests has no states to analyse.
+                Ok(0) if !measured.is_empty() => {}
                 Ok(n) => {
                     if n > 0 {
                         println!(
@@ -356,20 +371,15 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             main,
             speeds,
             sizes,
+            runs,
             out,
         } => {
-            if !main.is_dir() {
-                return Err(BadInput(format!(
-                    "{}: no such run folder (run `make reproduce`, or `tangle run pipelines/reproduce.toml --out {}`)",
-                    main.display(),
-                    main.display()
-                ))
-                .into());
-            }
+            use tangle::analysis::reproduction_digest::Source;
+            let source = |a: &String| Source::parse(a, &runs).map_err(|e| BadInput(e.to_string()));
             let inputs = tangle::analysis::reproduction_report::ReportInputs {
-                main,
-                speeds,
-                sizes,
+                main: source(&main)?,
+                speeds: speeds.iter().map(source).collect::<Result<_, _>>()?,
+                sizes: sizes.iter().map(source).collect::<Result<_, _>>()?,
             };
             let verdicts = tangle::analysis::reproduction_report::write_report(&inputs, &out)?;
             for (n, v) in verdicts {
