@@ -50,6 +50,12 @@ impl UnconfinedSpec {
                 s.amplitude
             ));
         }
+        if !(s.fence_scale >= 1.0 && s.fence_scale.is_finite()) {
+            return Err(format!(
+                "[unconfined.stage] fence_scale = {} must be >= 1 (the fence around the floor, in box half-widths; default 4)",
+                s.fence_scale
+            ));
+        }
         if !(s.frequency > 0.0 && s.frequency.is_finite()) {
             return Err(format!(
                 "[unconfined.stage] frequency = {} must be > 0 Hz (paper: 20)",
@@ -109,6 +115,10 @@ mod tests {
             .normalise(&[10], &[90.0])
             .unwrap_err();
         assert!(e.contains("[unconfined.stage] frequency"), "{e}");
+        let e = spec("from_cycles = 10\nkeep = [1]\n[stage]\nfence_scale = 0.5\n")
+            .normalise(&[10], &[90.0])
+            .unwrap_err();
+        assert!(e.contains("[unconfined.stage] fence_scale = 0.5"), "{e}");
         let mut only = spec("from_cycles = 10\nkeep = [1]\ntheta_deg = [90.0]\n");
         only.normalise(&[10], &[20.0, 90.0]).unwrap();
         assert!(only.applies_to(90.0) && !only.applies_to(20.0));

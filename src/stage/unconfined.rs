@@ -9,9 +9,10 @@ use super::run::{Stage, StageContext, StageError};
 use super::settle::Settling;
 use super::vibration::{Vibration, VibrationRecord};
 use crate::analysis::tracking::EntanglementTrack;
-use crate::boundary::{BoundaryRole, Motion};
+use crate::boundary::{Boundary, BoundaryRole, Motion, Plane, Shape};
 use crate::rigid::StapleModel;
 use crate::{Stepper, World};
+use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 /// Parameters of an unconfined vibration.
@@ -32,6 +33,12 @@ pub struct Unconfined {
     pub relax: Settling,
     /// Record every staple's entanglement partners every this many cycles (0: off).
     pub track_every: f64,
+    /// The floor's fence, as a multiple of the box's half-length and half-width: fixed walls
+    /// added where the side walls were, this much farther from the centre (the experiment's
+    /// bundle spreads "into a thin layer of staples on the floor of the container"). On an
+    /// unbounded floor a staple that bounces free travels on for ever: at 100 staples one was
+    /// 1 m away after about 200 cycles.
+    pub fence_scale: f64,
 }
 
 impl Default for Unconfined {
@@ -47,6 +54,7 @@ impl Default for Unconfined {
                 ..Settling::default()
             },
             track_every: super::vibration::DEFAULT_TRACK_CYCLES,
+            fence_scale: 4.0,
         }
     }
 }
@@ -173,10 +181,22 @@ impl Unconfined {
             return Err(StageError::Unstable(Box::new(f)));
         }
         rec.relaxed = relax.settled as u8 as f64;
+        let mut fence = Vec::new();
         for b in world.boundaries.iter_mut() {
             if b.role == BoundaryRole::SideWall {
                 b.active = false;
+                if let Shape::Plane(p) = b.shape {
+                    let at = Vector3::new(p.point.x, p.point.y, 0.0) * self.fence_scale;
+                    fence.push(Boundary::new(
+                        format!("fence_{}", b.name),
+                        Shape::Plane(Plane::new(at, p.normal)),
+                        Motion::Fixed,
+                    ));
+                }
             }
+        }
+        for b in fence {
+            world.add_boundary(b);
         }
         world.forces_current = false;
         Ok(())

@@ -67,6 +67,28 @@ fn the_walls_go_the_bottom_vibrates_and_the_bundle_spreads() {
     {
         assert!(!b.active, "side wall {} still there", b.name);
     }
+    // The floor's fence stands where the walls were, four times as far out.
+    let fence: Vec<_> = w
+        .boundaries
+        .iter()
+        .filter(|b| b.name.starts_with("fence_"))
+        .collect();
+    assert_eq!(fence.len(), 4);
+    assert_eq!(w.boundary_force.len(), w.boundaries.len());
+    for f in fence {
+        let tangle::boundary::Shape::Plane(p) = f.shape else {
+            panic!("{} is not a plane", f.name)
+        };
+        let wall = w
+            .boundaries
+            .iter()
+            .find(|b| f.name == format!("fence_{}", b.name));
+        let tangle::boundary::Shape::Plane(q) = wall.unwrap().shape else {
+            panic!()
+        };
+        assert!(f.active);
+        assert!((p.point - 4.0 * q.point).norm() < 1e-15, "{}", f.name);
+    }
     assert!(Unconfined::in_progress(&w));
     let rec = UnconfinedRecord::from_series(&series);
     assert_eq!(
