@@ -81,6 +81,12 @@ pub(super) fn figures(run: &RunData, dir: &Path) -> anyhow::Result<Vec<(String, 
     let mut out = Vec::new();
     let thetas = run.thetas();
     let last = |th: f64| run.cycles_of(th).last().copied().unwrap_or(0);
+    // N = 0 and the largest N, once each while N = 0 is the only one.
+    let ends = |th: f64| {
+        let mut v = vec![0, last(th)];
+        v.dedup();
+        v
+    };
     let mut save_as = |name: &str, caption: String, p: Plot| -> anyhow::Result<()> {
         save(&p, &dir.join(name))?;
         out.push((name.to_string(), caption));
@@ -112,7 +118,7 @@ pub(super) fn figures(run: &RunData, dir: &Path) -> anyhow::Result<Vec<(String, 
     )?;
     // Fig. 6: force against extension, N = 0 and the largest N, seed of the first pull.
     for &th in &thetas {
-        let curves = [0, last(th)]
+        let curves = ends(th)
             .iter()
             .filter_map(|&n| {
                 let p = run.pulls_at(th, n).into_iter().next()?;
@@ -143,7 +149,7 @@ pub(super) fn figures(run: &RunData, dir: &Path) -> anyhow::Result<Vec<(String, 
         )?;
     }
     // Fig. 7: CDF of the pooled strengths of θ = 90° with the four fits.
-    for n in [0, last(90.0)] {
+    for n in ends(90.0) {
         let pooled = run.pooled_strengths(90.0, n);
         if pooled.len() < 3 {
             continue;
@@ -204,7 +210,7 @@ pub(super) fn figures(run: &RunData, dir: &Path) -> anyhow::Result<Vec<(String, 
     // Fig. 10d: tracked ⟨T⟩ against u/L, N = 0 and the largest N.
     let mut curves = Vec::new();
     for &th in &thetas {
-        for n in [0, last(th)] {
+        for n in ends(th) {
             let points = windows(&run.pulls_at(th, n), 0.05, |p, a, b| {
                 p.mean_tracked_t_between(a, b)
             });
