@@ -2,6 +2,7 @@
 //! [`crate::stage::drive`], its states written where the job graph says, with the meta data and
 //! hash that make them count as done.
 
+use super::cycled::CycleStops;
 use super::files::{
     FileStatus, checkpoints, probe, read_checkpoint, remove_checkpoints, set_aside, set_aside_text,
 };
@@ -207,10 +208,18 @@ pub fn vibration(
             start.1.display()
         ),
     );
-    let t = Instant::now();
-    let mut last_ck = Instant::now();
-    let bar = std::cell::RefCell::new(progress.job(chain.label(), "cycles", max - start.0));
-    let stops: Vec<f64> = (start.0..=max).map(|k| k as f64).collect();
+    let mut cycles = CycleStops::new(
+        chain,
+        "vibration",
+        &todo,
+        Chain::vibration_file,
+        chain.vibration_checkpoint(),
+        &hash,
+        policy,
+        (start.0, max),
+        progress.job(chain.label(), "cycles", max - start.0),
+    );
+    let stops = cycles.stops();
     let resume = file
         .series
         .into_iter()
@@ -218,32 +227,7 @@ pub fn vibration(
     let mut ctx = StageContext::default()
         .resuming(resume)
         .with_messages(|m| say(progress, chain, m))
-        .with_stops(stops, |at, w, series| {
-            let k = at.round() as u64;
-            let series = [series.cloned().unwrap_or_default()];
-            if todo.contains(&k) {
-                let m = meta(chain, "vibration", k, 0.0, hash.clone());
-                write_state(&chain.vibration_file(k), w, &m, &series).map_err(ckerr)?;
-            }
-            let due = k > start.0
-                && (k % policy.every_cycles == 0
-                    || last_ck.elapsed().as_secs_f64() > policy.every_seconds);
-            if due && k < max {
-                let m = meta(chain, "vibration_checkpoint", k, 0.0, hash.clone());
-                write_checkpoint(&chain.vibration_checkpoint(), w, &m, &series).map_err(ckerr)?;
-                last_ck = Instant::now();
-            }
-            let eta = if k > start.0 {
-                t.elapsed().as_secs_f64() / (k - start.0) as f64 * (max - k) as f64
-            } else {
-                f64::NAN
-            };
-            bar.borrow_mut().set(
-                k - start.0,
-                &format!("vibration: cycle {k}/{max}, ETA {eta:.0} s"),
-            );
-            Ok(())
-        });
+        .with_stops(stops, |at, w, series| cycles.at(at, w, series));
     match drive(&stage, &mut world, &mut ctx) {
         Ok(_) => {}
         Err(StageError::Interrupted(series)) => {
@@ -280,7 +264,7 @@ pub fn vibration(
         }
     }
     drop(ctx);
-    bar.into_inner().done();
+    cycles.bar.done();
     remove_checkpoints(&chain.vibration_checkpoint());
     Ok(())
 }

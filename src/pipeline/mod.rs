@@ -5,6 +5,7 @@
 //! the hash of the configuration that determines it (signac-style identity). Data walks one way:
 //! pipeline file → [`spec::PipelineSpec`] → [`job::Chain`]s → [`runner`] → files.
 
+mod cycled;
 pub mod execute;
 pub mod files;
 pub mod job;

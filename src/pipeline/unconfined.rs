@@ -13,14 +13,14 @@
 //! staple_model = "rigid"
 //! ```
 
+use super::cycled::CycleStops;
 use super::execute::{Stop, ckerr, meta, read_input, say, stopped};
 use super::files::{FileStatus, probe, read_checkpoint, remove_checkpoints};
 use super::job::Chain;
 use super::progress::Progress;
 use super::spec::CheckpointPolicy;
-use crate::checkpoint::{write_checkpoint, write_state};
+use crate::checkpoint::write_checkpoint;
 use crate::stage::{StageContext, StageError, Unconfined, drive};
-use std::time::Instant;
 
 /// Runs (or resumes) the chain's unconfined vibration, writing each missing kept state and a
 /// checkpoint on `policy`; a stop request saves a checkpoint.
@@ -78,39 +78,22 @@ pub fn unconfined(
         cycles: max,
         ..spec.stage
     };
-    let t = Instant::now();
-    let mut last_ck = Instant::now();
-    let bar = std::cell::RefCell::new(progress.job(chain.label(), "cycles", max - start));
-    let stops: Vec<f64> = (start..=max).map(|k| k as f64).collect();
+    let mut cycles = CycleStops::new(
+        chain,
+        "unconfined",
+        &todo,
+        Chain::unconfined_file,
+        ck.clone(),
+        &hash,
+        policy,
+        (start, max),
+        progress.job(chain.label(), "cycles", max - start),
+    );
+    let stops = cycles.stops();
     let mut ctx = StageContext::default()
         .resuming(resume)
         .with_messages(|m| say(progress, chain, m))
-        .with_stops(stops, |at, w, series| {
-            let k = at.round() as u64;
-            let series = [series.cloned().unwrap_or_default()];
-            if todo.contains(&k) {
-                let m = meta(chain, "unconfined", k, 0.0, hash.clone());
-                write_state(&chain.unconfined_file(k), w, &m, &series).map_err(ckerr)?;
-            }
-            let due = k > start
-                && (k % policy.every_cycles == 0
-                    || last_ck.elapsed().as_secs_f64() > policy.every_seconds);
-            if due && k < max {
-                let m = meta(chain, "unconfined_checkpoint", k, 0.0, hash.clone());
-                write_checkpoint(&ck, w, &m, &series).map_err(ckerr)?;
-                last_ck = Instant::now();
-            }
-            let eta = if k > start {
-                t.elapsed().as_secs_f64() / (k - start) as f64 * (max - k) as f64
-            } else {
-                f64::NAN
-            };
-            bar.borrow_mut().set(
-                k - start,
-                &format!("unconfined: cycle {k}/{max}, ETA {eta:.0} s"),
-            );
-            Ok(())
-        });
+        .with_stops(stops, |at, w, series| cycles.at(at, w, series));
     let result = drive(&stage, &mut world, &mut ctx);
     drop(ctx);
     match result {
@@ -134,7 +117,7 @@ pub fn unconfined(
             return Err(stopped(chain, "unconfined", &world, k, e));
         }
     }
-    bar.into_inner().done();
+    cycles.bar.done();
     remove_checkpoints(&ck);
     Ok(())
 }
