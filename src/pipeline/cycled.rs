@@ -2,12 +2,11 @@
 //! them: store the state if its cycle count is kept, checkpoint when the policy says so, and
 //! move the progress bar with an ETA.
 
-use super::execute::{ckerr, meta};
 use super::job::Chain;
 use super::progress::JobProgress;
 use super::spec::CheckpointPolicy;
 use crate::World;
-use crate::checkpoint::{write_checkpoint, write_state};
+use crate::checkpoint::{StateMeta, write_checkpoint, write_state};
 use crate::stage::Series;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -74,21 +73,33 @@ impl<'a> CycleStops<'a> {
         (self.start..=self.max).map(|k| k as f64).collect()
     }
 
+    /// The meta data of a state of this job after `k` cycles (`stage` as stored).
+    fn meta(&self, stage: String, k: u64) -> StateMeta {
+        StateMeta {
+            stage,
+            theta_deg: self.chain.theta_deg,
+            seed: self.chain.seed,
+            cycles: k,
+            extension_ratio: 0.0,
+            config: self.chain.config_json(),
+            config_hash: self.hash.to_string(),
+        }
+    }
+
     /// What happens at stop `at` with the world `w` and the stage's record so far.
     pub fn at(&mut self, at: f64, w: &World, series: Option<&Series>) -> Result<(), String> {
         let (k, start, max) = (at.round() as u64, self.start, self.max);
         let series = [series.cloned().unwrap_or_default()];
         if self.todo.contains(&k) {
-            let m = meta(self.chain, self.stage, k, 0.0, self.hash.to_string());
-            write_state(&(self.kept)(self.chain, k), w, &m, &series).map_err(ckerr)?;
+            let m = self.meta(self.stage.to_string(), k);
+            write_state(&(self.kept)(self.chain, k), w, &m, &series).map_err(|e| e.to_string())?;
         }
         let due = k > start
             && (k % self.policy.every_cycles == 0
                 || self.last_checkpoint.elapsed().as_secs_f64() > self.policy.every_seconds);
         if due && k < max {
-            let stage = format!("{}_checkpoint", self.stage);
-            let m = meta(self.chain, &stage, k, 0.0, self.hash.to_string());
-            write_checkpoint(&self.checkpoint, w, &m, &series).map_err(ckerr)?;
+            let m = self.meta(format!("{}_checkpoint", self.stage), k);
+            write_checkpoint(&self.checkpoint, w, &m, &series).map_err(|e| e.to_string())?;
             self.last_checkpoint = Instant::now();
         }
         let eta = if k > start {
