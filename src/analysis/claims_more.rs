@@ -125,11 +125,22 @@ fn chain_fraction(run: &RunData, theta: f64, n: u64) -> Vec<(u64, f64)> {
         .collect()
 }
 
+/// Per-seed neck [load ratio, depth] of angle θ after N cycles, means over the pull's
+/// snapshots that have a neck, by seed.
+fn neck(run: &RunData, theta: f64, n: u64, k: usize) -> Vec<(u64, f64)> {
+    run.pulls_at(theta, n)
+        .iter()
+        .filter_map(|p| {
+            let v = finite(p.neck.iter().map(|x| x.1[k]).collect());
+            (!v.is_empty()).then(|| (p.seed, v.iter().sum::<f64>() / v.len() as f64))
+        })
+        .collect()
+}
+
 /// Claim 8: force chains more homogeneous for θ = 90° at N = 0, denser after vibration; the
 /// θ = 20° neck carries more load.
 pub fn force_chains(run: &RunData) -> Claim {
-    const TITLE: &str =
-        "Force chains: more homogeneous for θ = 90° at N = 0, denser after vibration";
+    const TITLE: &str = "Force chains: more homogeneous for θ = 90° at N = 0, denser after vibration, the θ = 20° neck carries more";
     const PAPER: &str = "Fig. 9: without vibration the tensile forces of θ = 90° bundles are distributed more homogeneously than in θ = 20° bundles (shorter chains, earlier localisation); after 5,000 cycles the networks of force chains are denser, and in θ = 20° bundles the staples of the neck carry more force than the rest, so the neck is stable and propagates.";
     let Some(last) = vibrated_end(run) else {
         return pending(
@@ -164,15 +175,38 @@ pub fn force_chains(run: &RunData) -> Claim {
     );
     let _ = writeln!(
         m,
-        "\nAt N = 0, θ = 90° − θ = 20°: {} (Welch; a larger fraction is a more homogeneous load). The neck's share of the load is not measured (it needs the bundle's cross-section along the pull); the force-chain snapshots of `tangle analyze` show it (`analysis/figures/snapshots/`).",
+        "\nAt N = 0, θ = 90° − θ = 20°: {} (Welch; a larger fraction is a more homogeneous load).",
         pm(homog)
     );
-    let parts = [homog.0 > 0.0, denser[0] && denser[1]];
+    let _ = writeln!(
+        m,
+        "\nThe neck (`src/analysis/neck.rs`): of {} planes across the middle {:.0} % of the gap between the rod sets, the one the fewest staples cross, at each pull snapshot after the rods moved. Load ratio: mean backbone tension of the staples crossing it over that of all the others (1: no extra load); depth: its count over the median plane's (1: no neck). Means over the snapshots, then over seeds.\n\n| θ | N | neck load ratio | neck depth |\n|---|---|---|---|",
+        super::neck::NECK_PLANES,
+        100.0 * (1.0 - 2.0 * super::neck::NECK_MARGIN)
+    );
+    for th in [20.0, 90.0] {
+        for n in [0, last] {
+            let _ = writeln!(
+                m,
+                "| {th}° | {n} | {} | {} |",
+                pm(mean_ci95(&vals(&neck(run, th, n, 0)))),
+                pm(mean_ci95(&vals(&neck(run, th, n, 1))))
+            );
+        }
+    }
+    let neck20 = mean_ci95(&vals(&neck(run, 20.0, last, 0)));
+    let neck90 = mean_ci95(&vals(&neck(run, 90.0, last, 0)));
+    let neck_loaded = above((neck20.0 - 1.0, neck20.1)) && neck20.0 > neck90.0;
+    let parts = [homog.0 > 0.0, denser[0] && denser[1], neck_loaded];
     let k = parts.iter().filter(|b| **b).count();
-    let verdict = if k > 0 { Verdict::Partly } else { Verdict::Not };
+    let verdict = match k {
+        3 => Verdict::Reproduced,
+        0 => Verdict::Not,
+        _ => Verdict::Partly,
+    };
     let reason = format!(
-        "θ = 90° more homogeneous at N = 0: {}; denser after vibration for both angles: {} (means); the neck is not assessed, so at most partly",
-        parts[0], parts[1]
+        "θ = 90° more homogeneous at N = 0: {}; denser after vibration for both angles: {} (means); θ = 20° neck load ratio at N = {last} resolved above 1 and above θ = 90°'s: {}",
+        parts[0], parts[1], parts[2]
     );
     Claim {
         number: 8,

@@ -33,6 +33,7 @@ fn pull(theta: f64, seed: u64, cycles: u64, ln_f: f64, t0: f64, rise: f64) -> Pu
             last: Vec::new(),
         },
         snapshots: vec![(0.0, [t0, t0 + 0.1]), (1.0, [t0 + rise, t0 + rise + 0.1])],
+        neck: Vec::new(),
         chain_fraction: 0.3,
         max_force: f,
         speed: 0.0035,
@@ -198,4 +199,36 @@ fn steady_rates_balance_and_an_unconfined_bundle_that_spreads_disentangles() {
         u.points.reverse();
     }
     assert_eq!(claims_more::unconfined(&r).verdict, Verdict::Not);
+}
+
+#[test]
+fn force_chains_and_a_loaded_neck_are_judged_on_each_part() {
+    let mut r = paper_like();
+    let last = *NS.last().unwrap();
+    let shape = |r: &mut RunData, neck20: f64| {
+        for p in &mut r.pulls {
+            let s = 0.01 * p.seed as f64;
+            let vibrated = if p.cycles == last { 0.1 } else { 0.0 };
+            p.chain_fraction = if p.theta == 90.0 { 0.4 } else { 0.3 } + vibrated + s;
+            let ratio = if p.theta == 20.0 && p.cycles == last {
+                neck20
+            } else {
+                1.3
+            };
+            p.neck = vec![(0.4, [ratio + s, 0.5]), (0.8, [ratio - s, f64::NAN])];
+        }
+    };
+    shape(&mut r, 2.0);
+    let c8 = claims_more::force_chains(&r);
+    assert_eq!(c8.verdict, Verdict::Reproduced, "{}", c8.reason);
+    assert!(
+        c8.measured.contains("| 20° | 1000 | 2.000"),
+        "{}",
+        c8.measured
+    );
+    // A θ = 20° neck no more loaded than the rest leaves the other two parts.
+    shape(&mut r, 0.9);
+    let c8 = claims_more::force_chains(&r);
+    assert_eq!(c8.verdict, Verdict::Partly, "{}", c8.reason);
+    assert!(c8.reason.ends_with("θ = 90°'s: false"), "{}", c8.reason);
 }

@@ -14,6 +14,7 @@ pub mod figures;
 pub mod fits;
 pub mod force_chains;
 pub mod json_float;
+pub mod neck;
 pub mod options;
 pub mod peaks;
 pub mod rates;

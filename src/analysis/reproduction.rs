@@ -5,6 +5,7 @@
 
 use super::entanglement::NetKind;
 use super::force_chains::chain_members;
+use super::neck::neck_of_world;
 use super::options::AnalysisOptions;
 use super::report::{CHAIN_FRACTION, log_moments, mean_t_both, peak_rule, series};
 use super::tables::files;
@@ -43,6 +44,10 @@ pub struct PullData {
     /// ⟨T⟩ [half-U, per-leg] at each snapshot, by u/L (u/L = 0: the bed at rest before the pull).
     #[serde(with = "super::json_float")]
     pub snapshots: Vec<(f64, [f64; 2])>,
+    /// The neck at each snapshot after the rods moved, by u/L: [load ratio, depth] of
+    /// [`super::neck::Neck`] (NaN where a snapshot has none; empty in digests before it).
+    #[serde(default, with = "super::json_float")]
+    pub neck: Vec<(f64, [f64; 2])>,
     /// Fraction of the staples in the force chain carrying 75 % of the tension at the largest
     /// force (NaN without that record).
     #[serde(with = "super::json_float")]
@@ -301,12 +306,18 @@ fn pull_data(path: &Path, chain: &Path, o: &AnalysisOptions) -> anyhow::Result<P
         .file_stem()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let mut snapshots = Vec::new();
+    let (mut snapshots, mut neck) = (Vec::new(), Vec::new());
     for f in files(chain, &format!("{stem}_u")) {
         let snap = read_state(&f)?;
-        snapshots.push((snap.meta.extension_ratio, mean_t_both(&snap, o)));
+        let u = snap.meta.extension_ratio;
+        snapshots.push((u, mean_t_both(&snap, o)));
+        if u > 0.0 {
+            let n = neck_of_world(&snap.world);
+            neck.push((u, n.map_or([f64::NAN; 2], |n| [n.load_ratio, n.depth])));
+        }
     }
     snapshots.sort_by(|a, b| a.0.total_cmp(&b.0));
+    neck.sort_by(|a, b| a.0.total_cmp(&b.0));
     let max_force = force.iter().copied().fold(0.0, f64::max);
     let (ratio, force) = thinned(ratio, force, CURVE_POINTS);
     Ok(PullData {
@@ -325,6 +336,7 @@ fn pull_data(path: &Path, chain: &Path, o: &AnalysisOptions) -> anyhow::Result<P
         force,
         track: track_of(&s, "pull", "extension_ratio"),
         snapshots,
+        neck,
         chain_fraction,
     })
 }
