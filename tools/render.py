@@ -291,6 +291,9 @@ def render_run(run_dir, out_dir):
             for snap in sorted(glob.glob(end[: -len(".xdmf")] + "_u*.xdmf")):
                 u = float(re.search(r"_u(\d+\.\d+)", snap).group(1))
                 jobs.append((snap, "staple", f"{label}: pull from N = {n}, u/L = {u:g}"))
+                if u > 0:
+                    # The paper's Fig. 9 shows the chains during the pull, where the neck forms.
+                    jobs.append((snap, "force_chain", f"{label}: force chain, pull from N = {n}, u/L = {u:g}"))
             jobs.append((end, "force_chain", f"{label}: force chain at the end of the pull from N = {n}"))
         for path, mode, title in jobs:
             stem = os.path.basename(path)[: -len(".xdmf")]

@@ -289,7 +289,8 @@ pub(super) fn figures(run: &RunData, dir: &Path) -> anyhow::Result<Vec<(String, 
 }
 
 /// The paper's Fig. 9: the force-chain renderings `tangle analyze` made of seed 1's pulls from
-/// N = 0 and the largest N (at the pull's end), copied beside the report where they exist.
+/// N = 0 and the largest N, copied beside the report where they exist: at u/L = 0.8 (during
+/// the pull, as the paper shows them), else at the pull's end.
 pub(super) fn force_chain_snapshots(
     run: &RunData,
     dir: &Path,
@@ -298,13 +299,19 @@ pub(super) fn force_chain_snapshots(
     let snapshots = run.dir.join("analysis/figures/snapshots");
     for th in run.thetas() {
         for n in [0, run.cycles_of(th).last().copied().unwrap_or(0)] {
-            let from = snapshots.join(format!("theta{th:05.1}_seed1_pull_N{n:06}_force_chain.png"));
-            if !from.is_file() {
+            let stem = format!("theta{th:05.1}_seed1_pull_N{n:06}");
+            let Some((from, when)) = [
+                (format!("{stem}_u0.800_force_chain.png"), "at u/L = 0.8"),
+                (format!("{stem}_force_chain.png"), "at the end of the pull"),
+            ]
+            .into_iter()
+            .map(|(f, w)| (snapshots.join(f), w))
+            .find(|(f, _)| f.is_file()) else {
                 continue;
-            }
+            };
             let name = format!("fig9_force_chain_theta{th}_N{n}");
             std::fs::copy(&from, dir.join(format!("{name}.png")))?;
-            out.push((name, format!("The 75 % force chain at the end of the pull, θ = {th}°, N = {n}, seed 1 (rendered by `tangle analyze`; the paper's Fig. 9 shows it during the pull).")));
+            out.push((name, format!("The 75 % force chain {when}, θ = {th}°, N = {n}, seed 1 (rendered by `tangle render`, as the paper's Fig. 9).")));
         }
     }
     Ok(out)
