@@ -62,6 +62,8 @@ pub struct Gathered {
     pub from_digests: usize,
     /// States and digest items skipped because another configuration or analysis made them.
     pub stale: Vec<String>,
+    /// How far the run is, by kind of job.
+    pub progress: Vec<super::reproduction_progress::KindProgress>,
 }
 
 /// A chain's digest file.
@@ -243,21 +245,22 @@ pub fn gather(src: &Source, digests: &Path) -> anyhow::Result<Gathered> {
     let mut stale = Vec::new();
     let mut tally = Tally::default();
     let mut chains = Vec::new();
-    for chain in Chain::expand(&src.spec, &src.dir) {
+    let expanded = Chain::expand(&src.spec, &src.dir);
+    for chain in &expanded {
         let states = if chain.dir.is_dir() {
-            measure_chain(&chain, &mut stale)?
+            measure_chain(chain, &mut stale)?
         } else {
             ChainData::default()
         };
         let path = digest_path(digests, &src.spec.name, &chain.name());
         let digest = load(&path, &mut stale)?.unwrap_or_default();
-        let merged = merge(&chain, states, digest, &mut tally, &mut stale);
+        let merged = merge(chain, states, digest, &mut tally, &mut stale);
         let any = merged.bed.is_some()
             || merged.vibration.is_some()
             || merged.unconfined.is_some()
             || !merged.pulls.is_empty();
         if any {
-            save(&path, &chain, &merged)?;
+            save(&path, chain, &merged)?;
         }
         chains.push(merged);
     }
@@ -266,6 +269,7 @@ pub fn gather(src: &Source, digests: &Path) -> anyhow::Result<Gathered> {
         from_states: tally.states,
         from_digests: tally.digests,
         stale,
+        progress: super::reproduction_progress::progress(&expanded, &chains),
     })
 }
 

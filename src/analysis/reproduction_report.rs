@@ -201,11 +201,17 @@ pub fn write_report(inputs: &ReportInputs, md: &Path) -> anyhow::Result<Vec<(u8,
     let digests = dir.join("digests");
     let mut stale = Vec::new();
     let mut sources = [0usize; 2];
+    let mut progress = Vec::new();
     let mut measure = |src: &Source| -> anyhow::Result<RunData> {
         let g: Gathered = gather(src, &digests)?;
         sources[0] += g.from_states;
         sources[1] += g.from_digests;
         stale.extend(g.stale);
+        let mut kinds = g.progress;
+        if inputs.speeds.iter().any(|s| s.spec.name == src.spec.name) {
+            kinds.retain(|k| k.kind.starts_with("pull"));
+        }
+        progress.push((src.spec.name.clone(), kinds));
         Ok(g.run)
     };
     let main = measure(&inputs.main)?;
@@ -285,6 +291,7 @@ pub fn write_report(inputs: &ReportInputs, md: &Path) -> anyhow::Result<Vec<(u8,
     }
     s.push_str(&speed_section(&main, &speeds));
     s.push_str(&size_section(&main, &sizes));
+    s.push_str(&super::reproduction_progress::progress_section(&progress));
     s.push_str("## Figures\n\n");
     for (name, caption) in &figs {
         let svg = if dir.join(format!("{name}.svg")).is_file() {
