@@ -63,6 +63,22 @@ pub(super) fn reachable_boundaries(
     mask
 }
 
+/// The indices of the set bits of a mask, lowest first.
+struct SetBits(u64);
+
+impl Iterator for SetBits {
+    type Item = usize;
+    #[inline]
+    fn next(&mut self) -> Option<usize> {
+        if self.0 == 0 {
+            return None;
+        }
+        let b = self.0.trailing_zeros() as usize;
+        self.0 &= self.0 - 1;
+        Some(b)
+    }
+}
+
 /// What a boundary contact reads of one sphere.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct SphereMotion {
@@ -99,8 +115,15 @@ pub(super) fn boundary_forces(
     let mut touched = [false; WALL_SLOTS];
     let (x, r) = (sphere.x, sphere.r);
     let mut n_out = 0;
-    for (b, wall) in boundaries.iter().enumerate() {
-        if !wall.active || (b < 64 && reach & (1 << b) == 0) {
+    // Only the boundaries in reach, in index order (as a plain scan would visit them, so the
+    // sums are the same bit for bit): a pull's world has ~20 boundaries (rods, walls removed
+    // but kept), most staples reach one or two, and scanning them all was a quarter of a
+    // 100-staple pull's step. Boundaries past the mask's 64 are always visited.
+    let n = boundaries.len();
+    let low = if n >= 64 { u64::MAX } else { (1u64 << n) - 1 };
+    for b in SetBits(reach & low).chain(n.min(64)..n) {
+        let wall = &boundaries[b];
+        if !wall.active {
             continue;
         }
         let (offset, velocity) = &motion[b];
@@ -155,4 +178,16 @@ pub(super) fn boundary_forces(
         }
     }
     (f, tq, n_out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::SetBits;
+
+    #[test]
+    fn set_bits_come_lowest_first() {
+        assert_eq!(SetBits(0).collect::<Vec<_>>(), Vec::<usize>::new());
+        assert_eq!(SetBits(0b1010_0110).collect::<Vec<_>>(), vec![1, 2, 5, 7]);
+        assert_eq!(SetBits(1 << 63 | 1).collect::<Vec<_>>(), vec![0, 63]);
+    }
 }
