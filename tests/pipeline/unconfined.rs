@@ -139,6 +139,24 @@ fn an_unconfined_vibration_killed_inside_resumes_bit_identically() {
     );
     assert!(stdout.contains("nothing to do"), "{stdout}");
     assert!(!chain.join("pluviation.h5").exists());
+    // Nor has one job of it asked for alone (a lane of a hand-run grid, a SLURM task).
+    let only = tangle()
+        .args(["run"])
+        .arg(&pipeline)
+        .arg("--out")
+        .arg(&a)
+        .args(["--only", &format!("{CHAIN}/pull_N0")])
+        .arg("--digests")
+        .arg(a.join("report/reproduction/digests"))
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&only.stdout);
+    assert!(only.status.success(), "{stdout}");
+    assert!(
+        stdout.contains("measured already in the digests"),
+        "{stdout}"
+    );
+    assert!(!chain.join("pluviation.h5").exists());
 
     // A pipeline that does not exist is bad input.
     let bad = tangle()

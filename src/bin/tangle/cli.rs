@@ -31,8 +31,9 @@ pub enum Command {
         only: Option<String>,
         /// Leave out the jobs that the reproduction digests under DIR (e.g.
         /// docs/reproduction/digests, written by `tangle reproduce`) have measured, unless a job
-        /// that runs needs their states: a grid of days goes on from another machine.
-        #[arg(long, value_name = "DIR", conflicts_with = "only")]
+        /// that runs needs their states: a grid of days goes on from another machine. With
+        /// `--only`, a job the digests hold is not run again.
+        #[arg(long, value_name = "DIR")]
         digests: Option<PathBuf>,
     },
     /// Lists the pipeline's job ids (`<chain>/<stage>`), in run order.

@@ -184,19 +184,6 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             });
             stop_on_signals()?;
             let t = Instant::now();
-            if let Some(id) = only {
-                return match tangle::pipeline::run_only(&spec, &out, &id) {
-                    Ok(n) => {
-                        if n > 0 {
-                            println!("done: {id} in {:.1} s", t.elapsed().as_secs_f64());
-                        }
-                        Ok(())
-                    }
-                    Err(tangle::pipeline::RunError::BadInput(m)) => Err(BadInput(m).into()),
-                    Err(tangle::pipeline::RunError::Interrupted(m)) => Err(Interrupted(m).into()),
-                    Err(e) => Err(e.into()),
-                };
-            }
             let measured = match &digests {
                 Some(d) => {
                     let (m, stale) =
@@ -209,6 +196,26 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 }
                 None => Default::default(),
             };
+            if let Some(id) = only {
+                if measured.contains(&id) {
+                    println!(
+                        "{id}: measured already in the digests under {}; nothing to do",
+                        digests.as_deref().unwrap_or(Path::new("")).display()
+                    );
+                    return Ok(());
+                }
+                return match tangle::pipeline::run_only(&spec, &out, &id) {
+                    Ok(n) => {
+                        if n > 0 {
+                            println!("done: {id} in {:.1} s", t.elapsed().as_secs_f64());
+                        }
+                        Ok(())
+                    }
+                    Err(tangle::pipeline::RunError::BadInput(m)) => Err(BadInput(m).into()),
+                    Err(tangle::pipeline::RunError::Interrupted(m)) => Err(Interrupted(m).into()),
+                    Err(e) => Err(e.into()),
+                };
+            }
             match tangle::pipeline::run_measured(&spec, &out, jobs, &measured) {
                 Ok(0) if out.join("analysis/summary.md").exists() => {}
                 // A fresh machine with every job in the digests has no states to analyse.
