@@ -9,6 +9,7 @@ mod grid_axis;
 mod interrupt;
 mod lock;
 mod midway;
+mod queue;
 mod resume;
 mod rigid;
 mod schema;

@@ -1,0 +1,61 @@
+#!/bin/bash
+# A queue of single jobs (`tangle run PIPELINE --out OUT --only JOB`) worked through by one or
+# more lanes, for grids whose order matters more than `tangle run`'s own (issue 23's
+# quasi-static check before the main grid's other N, say):
+#
+#   tools/job_queue.sh QUEUE LOG [AFTER_PID]
+#
+# QUEUE is a text file, one job a line: `PIPELINE_FILE OUT_FOLDER JOB_ID` (paths without
+# spaces). Each lane takes the first line (lanes share the file through flock on QUEUE.lock),
+# runs it on one thread at nice 19 (so a build or a test run on the machine comes first), and
+# appends its output to LOG; with AFTER_PID it starts once that process has ended. A job of a
+# pipeline named reproduce_speed_* first gets the main run's beds linked in (tools/link_beds.sh,
+# from the folder beside OUT named reproduce). A job that fails goes to the back of the queue,
+# at most 3 tries (counted in QUEUE.tries), after a pause of JOB_QUEUE_RETRY_S seconds (60):
+# one whose input another lane is still computing comes round again. A job stopped by a signal goes back to the front and ends its lane, so
+#   pkill -TERM -f 'tangle-queue run'
+# stops every lane with its checkpoints saved; start the lanes again to go on. The binary is a
+# copy of target/release/tangle made once, beside the queue (tangle-queue), so a rebuild does
+# not change it under a running grid; delete it to take a new build.
+#
+#   tools/reproduce_queue.sh ../runs > ../runs/queue.txt     # the reproduction's order
+#   nohup tools/job_queue.sh ../runs/queue.txt ../runs/lane1.log &
+#   nohup tools/job_queue.sh ../runs/queue.txt ../runs/lane2.log &
+set -u
+[ $# -ge 2 ] || { echo "usage: $0 QUEUE LOG [AFTER_PID]" >&2; exit 2; }
+queue=$(realpath "$1")
+log=$(realpath -m "$2")
+repo=$(cd "$(dirname "$0")/.." && pwd)
+[ -f "$queue" ] || { echo "job_queue: $queue: no such queue file" >&2; exit 2; }
+bin=$(dirname "$queue")/tangle-queue
+if [ ! -x "$bin" ]; then
+  (cd "$repo" && make build >/dev/null) && cp "$repo/target/release/tangle" "$bin" || exit 1
+fi
+if [ $# -ge 3 ]; then while kill -0 "$3" 2>/dev/null; do sleep 20; done; fi
+locked() { flock "$queue.lock" bash -c "$1"; }
+cd "$repo"
+while true; do
+  line=$(locked "l=\$(head -n 1 '$queue'); [ -n \"\$l\" ] && sed -i 1d '$queue'; echo \"\$l\"")
+  [ -z "$line" ] && { echo "== $(date -u +%FT%TZ) queue empty" >> "$log"; exit 0; }
+  read -r pipe out job <<< "$line"
+  case "$(basename "$pipe")" in
+    reproduce_speed_*)
+      bash tools/link_beds.sh "$(dirname "$out")/reproduce" "$out" 'theta090.0_*' 0 100 >> "$log" 2>&1 ;;
+  esac
+  echo "== $(date -u +%FT%TZ) $line" >> "$log"
+  RAYON_NUM_THREADS=1 nice -n 19 "$bin" run "$pipe" --out "$out" --only "$job" >> "$log" 2>&1
+  rc=$?
+  echo "== $(date -u +%FT%TZ) $line rc=$rc" >> "$log"
+  if [ $rc -eq 3 ]; then
+    locked "{ echo '$line'; cat '$queue'; } > '$queue.tmp' && mv '$queue.tmp' '$queue'"
+    exit 3
+  elif [ $rc -ne 0 ]; then
+    tries=$(locked "echo '$line' >> '$queue.tries'; grep -cxF '$line' '$queue.tries'")
+    if [ "$tries" -lt 3 ]; then
+      locked "echo '$line' >> '$queue'"
+    else
+      echo "== gave up on $line after $tries tries" >> "$log"
+    fi
+    sleep ${JOB_QUEUE_RETRY_S:-60}
+  fi
+done
