@@ -73,7 +73,7 @@ fn speed_section(main: &RunData, runs: &[RunData]) -> String {
         s.push_str("Pending: no pulls at other speeds yet (`pipelines/reproduce_speed_half.toml`, `reproduce_speed_double.toml`).\n\n");
         return s;
     }
-    s.push_str("The same beds (the main run's vibration states) pulled at other speeds, paired with the main run's pulls by (θ, seed, N) over the u/L both reached. Seed noise: the standard deviation over seeds of the main run's value at that (θ, N).\n\n| speed / default | θ | N | pairs | up to u/L | Δ⟨ln F_s⟩ (paired) | seed noise of ⟨ln F_s⟩ | Δ⟨T⟩ during the pull (paired) | seed noise of ⟨T⟩ | below the noise |\n|---|---|---|---|---|---|---|---|---|---|\n");
+    s.push_str("The same beds (the main run's vibration states) pulled at other speeds, paired with the main run's pulls by (θ, seed, N) over the u/L both reached. Seed noise: the standard deviation over the seeds of the main run's value at that (θ, N), over the same u/L (none with one seed).\n\n| speed / default | θ | N | pairs | up to u/L | Δ⟨ln F_s⟩ (paired) | seed noise of ⟨ln F_s⟩ | Δ⟨T⟩ during the pull (paired) | seed noise of ⟨T⟩ | below the noise |\n|---|---|---|---|---|---|---|---|---|---|\n");
     for r in runs {
         let factor = if main.pull_speed > 0.0 {
             r.pull_speed / main.pull_speed
@@ -100,24 +100,48 @@ fn speed_section(main: &RunData, runs: &[RunData]) -> String {
                     };
                 let (lf_o, lf_m) = col(&|p| p.mean_ln_until(until));
                 let (t_o, t_m) = col(&|p| p.mean_tracked_t_until(until));
-                let sd = |v: &[f64]| {
-                    let (m, _) = mean_ci95(v);
-                    let k = v.len().max(2) as f64 - 1.0;
-                    (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / k).sqrt()
+                // The noise is over every seed of the default at (θ, N), paired or not; one
+                // seed has none to judge by.
+                let sd = |f: &dyn Fn(&super::reproduction::PullData) -> f64| {
+                    let v: Vec<f64> = mine
+                        .iter()
+                        .map(|p| f(p))
+                        .filter(|x| x.is_finite())
+                        .collect();
+                    if v.len() < 2 {
+                        return f64::NAN;
+                    }
+                    let m = v.iter().sum::<f64>() / v.len() as f64;
+                    (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() - 1) as f64).sqrt()
                 };
                 let (dl, dt) = (
                     paired_difference_ci95(&lf_o, &lf_m),
                     paired_difference_ci95(&t_o, &t_m),
                 );
-                let (nl, nt) = (sd(&lf_m), sd(&t_m));
-                let ok = dl.0.abs() < nl && dt.0.abs() < nt;
+                let nl = sd(&|p| p.mean_ln_until(until));
+                let nt = sd(&|p| p.mean_tracked_t_until(until));
+                let verdict = if nl.is_nan() || nt.is_nan() {
+                    "undecided (the default has under 2 seeds here)"
+                } else if dl.0.abs() < nl && dt.0.abs() < nt {
+                    "yes"
+                } else {
+                    "no"
+                };
+                let noise = |x: f64| {
+                    if x.is_nan() {
+                        "–".to_string()
+                    } else {
+                        format!("{x:.3}")
+                    }
+                };
                 let _ = writeln!(
                     s,
-                    "| ×{factor:.2} | {th}° | {n} | {} | {until:.2} | {} | {nl:.3} | {} | {nt:.3} | {} |",
+                    "| ×{factor:.2} | {th}° | {n} | {} | {until:.2} | {} | {} | {} | {} | {verdict} |",
                     pairs.len(),
                     pm(dl),
+                    noise(nl),
                     pm(dt),
-                    if ok { "yes" } else { "no" }
+                    noise(nt),
                 );
             }
         }
@@ -306,4 +330,60 @@ pub fn write_report(inputs: &ReportInputs, md: &Path) -> anyhow::Result<Vec<(u8,
     write(&dir.join("verdicts.csv"), &verdicts)?;
     write(md, &s)?;
     Ok(claims.iter().map(|c| (c.number, c.verdict)).collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::reproduction::PullData;
+    use crate::analysis::tracking::EntanglementTrack;
+
+    /// A θ = 90°, N = 0 pull of `seed` whose strengths average ln F = `ln_f` and whose
+    /// tracked ⟨T⟩ is `t` throughout, to u/L = 1.
+    fn pull(seed: u64, ln_f: f64, t: f64) -> PullData {
+        let mut track = EntanglementTrack::every(0.5);
+        track.at = vec![0.0, 0.5, 1.0];
+        track.mean_t = vec![t; 3];
+        PullData {
+            theta: 90.0,
+            seed,
+            strengths: vec![ln_f.exp(); 2],
+            strength_at: vec![0.3, 0.6],
+            ratio: vec![0.0, 1.0],
+            track,
+            ..PullData::default()
+        }
+    }
+
+    fn run(speed: f64, pulls: Vec<PullData>) -> RunData {
+        RunData {
+            pulls,
+            pull_speed: speed,
+            ..RunData::default()
+        }
+    }
+
+    #[test]
+    fn the_quasi_static_check_sets_the_paired_change_against_the_seed_noise() {
+        // Seeds of the default 1 apart in ⟨ln F_s⟩ and 0.5 in ⟨T⟩.
+        let main = run(
+            1.0,
+            vec![pull(1, -4.0, 2.0), pull(2, -3.0, 2.5), pull(3, -5.0, 1.5)],
+        );
+        let near = run(2.0, vec![pull(1, -3.9, 2.05), pull(2, -2.9, 2.55)]);
+        let s = speed_section(&main, &[near]);
+        assert!(
+            s.contains("| ×2.00 | 90° | 0 | 2 | 1.00 | 0.100 ± 0.000 | 1.000 |"),
+            "{s}"
+        );
+        assert!(s.trim_end().ends_with("| yes |"), "{s}");
+        // A change as large as the seeds' spread is not quasi-static.
+        let far = run(2.0, vec![pull(1, -2.5, 2.0), pull(2, -1.5, 2.5)]);
+        assert!(speed_section(&main, &[far]).trim_end().ends_with("| no |"));
+        // One seed of the default has no noise to judge by.
+        let one = run(1.0, vec![pull(1, -4.0, 2.0)]);
+        let near = run(2.0, vec![pull(1, -3.9, 2.05)]);
+        let s = speed_section(&one, &[near]);
+        assert!(s.contains("| – |") && s.contains("undecided"), "{s}");
+    }
 }
