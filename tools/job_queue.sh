@@ -16,7 +16,9 @@
 #   pkill -TERM -f 'tangle-queue run'
 # stops every lane with its checkpoints saved; start the lanes again to go on. The binary is a
 # copy of target/release/tangle made once, beside the queue (tangle-queue), so a rebuild does
-# not change it under a running grid; delete it to take a new build.
+# not change it under a running grid; delete it to take a new build. Each lane notes the job it
+# is running in QUEUE.running/PID; a lane starting finds those of lanes that died without a word
+# (SIGKILL, a session's end, a reboot) and puts their jobs back in front, so none is lost.
 #
 #   tools/reproduce_queue.sh ../runs > ../runs/queue.txt     # the reproduction's order
 #   nohup tools/job_queue.sh ../runs/queue.txt ../runs/lane1.log &
@@ -33,9 +35,24 @@ if [ ! -x "$bin" ]; then
 fi
 if [ $# -ge 3 ]; then while kill -0 "$3" 2>/dev/null; do sleep 20; done; fi
 locked() { flock "$queue.lock" bash -c "$1"; }
+running=$queue.running
+mkdir -p "$running"
+# A noted job whose lane is gone (its PID dead, or reused by something that is not a lane).
+orphans() {
+  for f in "$running"/*; do
+    [ -f "$f" ] || continue
+    p=$(basename "$f")
+    if ! grep -qs job_queue.sh "/proc/$p/cmdline"; then
+      { cat "$f"; cat "$queue"; } > "$queue.tmp" && mv "$queue.tmp" "$queue"
+      rm -f "$f"
+    fi
+  done
+}
+export -f orphans; export queue running
+locked orphans
 cd "$repo"
 while true; do
-  line=$(locked "l=\$(head -n 1 '$queue'); [ -n \"\$l\" ] && sed -i 1d '$queue'; echo \"\$l\"")
+  line=$(locked "l=\$(head -n 1 '$queue'); [ -n \"\$l\" ] && sed -i 1d '$queue' && echo \"\$l\" > '$running/$$'; echo \"\$l\"")
   [ -z "$line" ] && { echo "== $(date -u +%FT%TZ) queue empty" >> "$log"; exit 0; }
   read -r pipe out job <<< "$line"
   case "$(basename "$pipe")" in
@@ -47,9 +64,11 @@ while true; do
   rc=$?
   echo "== $(date -u +%FT%TZ) $line rc=$rc" >> "$log"
   if [ $rc -eq 3 ]; then
-    locked "{ echo '$line'; cat '$queue'; } > '$queue.tmp' && mv '$queue.tmp' '$queue'"
+    locked "{ echo '$line'; cat '$queue'; } > '$queue.tmp' && mv '$queue.tmp' '$queue'; rm -f '$running/$$'"
     exit 3
-  elif [ $rc -ne 0 ]; then
+  fi
+  locked "rm -f '$running/$$'"
+  if [ $rc -ne 0 ]; then
     tries=$(locked "echo '$line' >> '$queue.tries'; grep -cxF '$line' '$queue.tries'")
     if [ "$tries" -lt 3 ]; then
       locked "echo '$line' >> '$queue'"

@@ -1,5 +1,6 @@
 //! `tools/job_queue.sh`: lanes take jobs from the front, a failed job comes round again at
-//! most three times, a stopped one goes back to the front and ends its lane. The tangle it
+//! most three times, a stopped one goes back to the front and ends its lane, and one whose lane
+//! was killed goes back to the front when a lane starts. The tangle it
 //! runs is a stand-in (the queue runs whatever binary lies beside it), so this checks the queue
 //! alone; the jobs themselves are the pipeline's, tested elsewhere.
 
@@ -66,5 +67,57 @@ fn a_lane_runs_the_queue_in_order_retries_failures_and_stops_on_a_signal() {
     let log = std::fs::read_to_string(&log).unwrap();
     assert!(log.contains("gave up on pipelines/quick.toml"), "{log}");
     assert!(log.contains("queue empty"), "{log}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_job_whose_lane_was_killed_goes_back_in_front_when_a_lane_starts() {
+    let dir = std::env::temp_dir().join(format!("tangle-queue-kill-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    // The stand-in hangs on its first job until the marker file exists.
+    let marker = dir.join("marker");
+    let fake = dir.join("tangle-queue");
+    std::fs::write(
+        &fake,
+        format!(
+            "#!/bin/bash\necho \"${{@: -1}}\" >> {}\n[ -e {} ] || exec sleep 600\n",
+            dir.join("ran").display(),
+            marker.display()
+        ),
+    )
+    .unwrap();
+    Command::new("chmod").arg("+x").arg(&fake).status().unwrap();
+    let queue = dir.join("queue.txt");
+    let out = dir.join("out");
+    let line = |job: &str| format!("pipelines/quick.toml {} {job}\n", out.display());
+    std::fs::write(&queue, ["a/one", "a/two"].map(line).concat()).unwrap();
+    let log = dir.join("lane.log");
+    let ran = || std::fs::read_to_string(dir.join("ran")).unwrap_or_default();
+
+    let mut first = Command::new("bash")
+        .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/tools/job_queue.sh"))
+        .arg(&queue)
+        .arg(&log)
+        .spawn()
+        .expect("bash runs");
+    let t0 = std::time::Instant::now();
+    while ran().is_empty() {
+        assert!(t0.elapsed().as_secs() < 60, "the lane never started its job");
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    // As at a session's end: the lane and its job die without a word.
+    Command::new("pkill")
+        .args(["-KILL", "-P", &first.id().to_string()])
+        .status()
+        .unwrap();
+    first.kill().unwrap();
+    first.wait().unwrap();
+    assert_eq!(std::fs::read_to_string(&queue).unwrap(), line("a/two"));
+
+    std::fs::write(&marker, "").unwrap();
+    assert_eq!(lane(&queue, &log), 0);
+    assert_eq!(ran(), "a/one\na/one\na/two\n");
+    assert_eq!(std::fs::read_to_string(&queue).unwrap(), "");
     let _ = std::fs::remove_dir_all(&dir);
 }
