@@ -9,8 +9,8 @@
 # spaces). Each lane takes the first line (lanes share the file through flock on QUEUE.lock),
 # runs it on one thread at nice 19 (so a build or a test run on the machine comes first), and
 # appends its output to LOG; with AFTER_PID it starts once that process has ended. A job of a
-# pipeline named reproduce_speed_* first gets the main run's beds linked in (tools/link_beds.sh,
-# from the folder beside OUT named reproduce). A job that fails goes to the back of the queue,
+# pipeline named reproduce_speed_* or reproduce_adaptive first gets the main run's beds linked in
+# (tools/link_beds.sh, from the folder beside OUT named reproduce). A job that fails goes to the back of the queue,
 # at most 3 tries (counted in QUEUE.tries), after a pause of JOB_QUEUE_RETRY_S seconds (60):
 # one whose input another lane is still computing comes round again. A job stopped by a signal goes back to the front and ends its lane, so
 #   pkill -TERM -f 'tangle-queue run'
@@ -58,6 +58,8 @@ while true; do
   case "$(basename "$pipe")" in
     reproduce_speed_*)
       bash tools/link_beds.sh "$(dirname "$out")/reproduce" "$out" 'theta090.0_*' 0 100 >> "$log" 2>&1 ;;
+    reproduce_adaptive*)
+      bash tools/link_beds.sh "$(dirname "$out")/reproduce" "$out" 'theta*' 0 100 >> "$log" 2>&1 ;;
   esac
   echo "== $(date -u +%FT%TZ) $line" >> "$log"
   RAYON_NUM_THREADS=1 nice -n 19 "$bin" run "$pipe" --out "$out" --only "$job" >> "$log" 2>&1

@@ -20,6 +20,7 @@ pub mod peaks;
 pub mod rates;
 pub mod report;
 pub mod reproduction;
+pub mod reproduction_checks;
 pub mod reproduction_digest;
 pub mod reproduction_figures;
 pub mod reproduction_progress;

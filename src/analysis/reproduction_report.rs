@@ -1,12 +1,12 @@
 //! `tangle reproduce`: `docs/reproduction.md`, its CSV tables and its figures, regenerated from
 //! the stored runs in minutes: the nine claims ([`super::claims`], [`super::claims_more`]), the
-//! quasi-static check of the pull speed and the finite-size check.
+//! checks of the pull (speed, staple model) and the finite-size check.
 
 use super::claims::{Claim, Verdict, pm};
 use super::reproduction::RunData;
 use super::reproduction_digest::{Gathered, Source, gather};
 use super::tables::write;
-use crate::model_study::{mean_ci95, paired_difference_ci95};
+use crate::model_study::mean_ci95;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -15,8 +15,9 @@ use std::path::Path;
 pub struct ReportInputs {
     /// The reproduction grid.
     pub main: Source,
-    /// Runs of the same beds pulled at other speeds (the quasi-static check).
-    pub speeds: Vec<Source>,
+    /// Runs of the same beds pulled another way: at other speeds (the quasi-static check), with
+    /// adaptive staples ([`super::reproduction_checks`]).
+    pub checks: Vec<Source>,
     /// Runs of other bundle sizes (the finite-size check).
     pub sizes: Vec<Source>,
 }
@@ -62,91 +63,6 @@ fn pulls_csv(run: &RunData) -> String {
             p.chain_fraction
         );
     }
-    s
-}
-
-/// The quasi-static check: each speed run paired with the main run by (θ, seed, N), over the
-/// u/L both reached.
-fn speed_section(main: &RunData, runs: &[RunData]) -> String {
-    let mut s = String::from("## Quasi-static check of the pull\n\n");
-    if runs.is_empty() {
-        s.push_str("Pending: no pulls at other speeds yet (`pipelines/reproduce_speed_half.toml`, `reproduce_speed_double.toml`).\n\n");
-        return s;
-    }
-    s.push_str("The same beds (the main run's vibration states) pulled at other speeds, paired with the main run's pulls by (θ, seed, N) over the u/L both reached. Seed noise: the standard deviation over the seeds of the main run's value at that (θ, N), over the same u/L (none with one seed).\n\n| speed / default | θ | N | pairs | up to u/L | Δ⟨ln F_s⟩ (paired) | seed noise of ⟨ln F_s⟩ | Δ⟨T⟩ during the pull (paired) | seed noise of ⟨T⟩ | below the noise |\n|---|---|---|---|---|---|---|---|---|---|\n");
-    for r in runs {
-        let factor = if main.pull_speed > 0.0 {
-            r.pull_speed / main.pull_speed
-        } else {
-            f64::NAN
-        };
-        for th in r.thetas() {
-            for n in r.cycles_of(th) {
-                let (mine, theirs) = (main.pulls_at(th, n), r.pulls_at(th, n));
-                let pairs: Vec<_> = theirs
-                    .iter()
-                    .filter_map(|p| Some((mine.iter().find(|m| m.seed == p.seed)?, *p)))
-                    .collect();
-                if pairs.is_empty() {
-                    continue;
-                }
-                let until = pairs
-                    .iter()
-                    .map(|(a, b)| a.reach().min(b.reach()))
-                    .fold(f64::INFINITY, f64::min);
-                let col =
-                    |f: &dyn Fn(&super::reproduction::PullData) -> f64| -> (Vec<f64>, Vec<f64>) {
-                        pairs.iter().map(|(a, b)| (f(b), f(a))).unzip()
-                    };
-                let (lf_o, lf_m) = col(&|p| p.mean_ln_until(until));
-                let (t_o, t_m) = col(&|p| p.mean_tracked_t_until(until));
-                // The noise is over every seed of the default at (θ, N), paired or not; one
-                // seed has none to judge by.
-                let sd = |f: &dyn Fn(&super::reproduction::PullData) -> f64| {
-                    let v: Vec<f64> = mine
-                        .iter()
-                        .map(|p| f(p))
-                        .filter(|x| x.is_finite())
-                        .collect();
-                    if v.len() < 2 {
-                        return f64::NAN;
-                    }
-                    let m = v.iter().sum::<f64>() / v.len() as f64;
-                    (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() - 1) as f64).sqrt()
-                };
-                let (dl, dt) = (
-                    paired_difference_ci95(&lf_o, &lf_m),
-                    paired_difference_ci95(&t_o, &t_m),
-                );
-                let nl = sd(&|p| p.mean_ln_until(until));
-                let nt = sd(&|p| p.mean_tracked_t_until(until));
-                let verdict = if nl.is_nan() || nt.is_nan() {
-                    "undecided (the default has under 2 seeds here)"
-                } else if dl.0.abs() < nl && dt.0.abs() < nt {
-                    "yes"
-                } else {
-                    "no"
-                };
-                let noise = |x: f64| {
-                    if x.is_nan() {
-                        "–".to_string()
-                    } else {
-                        format!("{x:.3}")
-                    }
-                };
-                let _ = writeln!(
-                    s,
-                    "| ×{factor:.2} | {th}° | {n} | {} | {until:.2} | {} | {} | {} | {} | {verdict} |",
-                    pairs.len(),
-                    pm(dl),
-                    noise(nl),
-                    pm(dt),
-                    noise(nt),
-                );
-            }
-        }
-    }
-    s.push('\n');
     s
 }
 
@@ -232,7 +148,7 @@ pub fn write_report(inputs: &ReportInputs, md: &Path) -> anyhow::Result<Vec<(u8,
         sources[1] += g.from_digests;
         stale.extend(g.stale);
         let mut kinds = g.progress;
-        if inputs.speeds.iter().any(|s| s.spec.name == src.spec.name) {
+        if inputs.checks.iter().any(|s| s.spec.name == src.spec.name) {
             kinds.retain(|k| k.kind.starts_with("pull"));
         }
         progress.push((src.spec.name.clone(), kinds));
@@ -240,11 +156,20 @@ pub fn write_report(inputs: &ReportInputs, md: &Path) -> anyhow::Result<Vec<(u8,
     };
     let main = measure(&inputs.main)?;
     let has_any = |r: &RunData| !r.beds.is_empty() || !r.pulls.is_empty();
-    let mut speeds = Vec::new();
-    for src in &inputs.speeds {
-        speeds.push(measure(src)?);
+    let mut checks = Vec::new();
+    for src in &inputs.checks {
+        let r = measure(src)?;
+        if has_any(&r) {
+            let factor = if main.pull_speed > 0.0 {
+                r.pull_speed / main.pull_speed
+            } else {
+                f64::NAN
+            };
+            let label =
+                super::reproduction_checks::pull_label(&inputs.main.spec, &src.spec, factor);
+            checks.push((label, r));
+        }
     }
-    speeds.retain(has_any);
     let mut sizes = Vec::new();
     for src in &inputs.sizes {
         sizes.push(measure(src)?);
@@ -313,7 +238,7 @@ pub fn write_report(inputs: &ReportInputs, md: &Path) -> anyhow::Result<Vec<(u8,
             c.verdict.text()
         );
     }
-    s.push_str(&speed_section(&main, &speeds));
+    s.push_str(&super::reproduction_checks::checks_section(&main, &checks));
     s.push_str(&size_section(&main, &sizes));
     s.push_str(&super::reproduction_progress::progress_section(&progress));
     s.push_str("## Figures\n\n");
@@ -330,60 +255,4 @@ pub fn write_report(inputs: &ReportInputs, md: &Path) -> anyhow::Result<Vec<(u8,
     write(&dir.join("verdicts.csv"), &verdicts)?;
     write(md, &s)?;
     Ok(claims.iter().map(|c| (c.number, c.verdict)).collect())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::analysis::reproduction::PullData;
-    use crate::analysis::tracking::EntanglementTrack;
-
-    /// A θ = 90°, N = 0 pull of `seed` whose strengths average ln F = `ln_f` and whose
-    /// tracked ⟨T⟩ is `t` throughout, to u/L = 1.
-    fn pull(seed: u64, ln_f: f64, t: f64) -> PullData {
-        let mut track = EntanglementTrack::every(0.5);
-        track.at = vec![0.0, 0.5, 1.0];
-        track.mean_t = vec![t; 3];
-        PullData {
-            theta: 90.0,
-            seed,
-            strengths: vec![ln_f.exp(); 2],
-            strength_at: vec![0.3, 0.6],
-            ratio: vec![0.0, 1.0],
-            track,
-            ..PullData::default()
-        }
-    }
-
-    fn run(speed: f64, pulls: Vec<PullData>) -> RunData {
-        RunData {
-            pulls,
-            pull_speed: speed,
-            ..RunData::default()
-        }
-    }
-
-    #[test]
-    fn the_quasi_static_check_sets_the_paired_change_against_the_seed_noise() {
-        // Seeds of the default 1 apart in ⟨ln F_s⟩ and 0.5 in ⟨T⟩.
-        let main = run(
-            1.0,
-            vec![pull(1, -4.0, 2.0), pull(2, -3.0, 2.5), pull(3, -5.0, 1.5)],
-        );
-        let near = run(2.0, vec![pull(1, -3.9, 2.05), pull(2, -2.9, 2.55)]);
-        let s = speed_section(&main, &[near]);
-        assert!(
-            s.contains("| ×2.00 | 90° | 0 | 2 | 1.00 | 0.100 ± 0.000 | 1.000 |"),
-            "{s}"
-        );
-        assert!(s.trim_end().ends_with("| yes |"), "{s}");
-        // A change as large as the seeds' spread is not quasi-static.
-        let far = run(2.0, vec![pull(1, -2.5, 2.0), pull(2, -1.5, 2.5)]);
-        assert!(speed_section(&main, &[far]).trim_end().ends_with("| no |"));
-        // One seed of the default has no noise to judge by.
-        let one = run(1.0, vec![pull(1, -4.0, 2.0)]);
-        let near = run(2.0, vec![pull(1, -3.9, 2.05)]);
-        let s = speed_section(&one, &[near]);
-        assert!(s.contains("| – |") && s.contains("undecided"), "{s}");
-    }
 }

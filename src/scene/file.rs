@@ -199,6 +199,15 @@ impl SceneFile {
             .validate()
             .map_err(|e| format!("[pull] {e}"))?;
         }
+        if self.pull.mean_contacts.is_some()
+            && self.pull.bond_substeps.unwrap_or(self.model.bond_substeps) < 2
+        {
+            return Err(
+                "[pull] mean_contacts acts on the multi-rate step only: set [pull] \
+                 bond_substeps = 2 or more, or remove mean_contacts"
+                    .into(),
+            );
+        }
         if let Some(a) = &self.pull.adaptive {
             if self.pull.staple_model == crate::rigid::StapleModel::Rigid {
                 return Err(

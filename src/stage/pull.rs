@@ -69,6 +69,11 @@ pub struct Pull {
     /// relaxations and the rods' insertion before it step single-rate).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub bond_substeps: Option<u32>,
+    /// Whether the multi-rate step's contacts see each sphere's mean motion over the step
+    /// during the pull (unset: the model's `multi_rate_mean_contacts`): set here, a pull of
+    /// another pipeline's beds keeps their stage hashes (issue 23's check of adaptive pulls).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mean_contacts: Option<bool>,
     /// Stop once the bundle has parted ([`super::parted`]): its force stayed below this many
     /// staple weights m·g for `parted_extension` of u/L after reaching it (0: pull to the end).
     #[serde(default, skip_serializing_if = "is_zero")]
@@ -135,6 +140,7 @@ impl Default for Pull {
             bond_axial_shear_scale: None,
             rotational_inertia_scale: None,
             bond_substeps: None,
+            mean_contacts: None,
             parted_floor_weights: 0.0,
             parted_extension: DEFAULT_PARTED_EXTENSION,
             adaptive: None,
@@ -286,6 +292,9 @@ impl Pull {
         // strained single bonds 5x more (39 % against 7.7 %, quick scene, seed 4); the pull
         // proper takes the sub-steps (a continued pull's world already has them).
         let substeps = self.bond_substeps.unwrap_or(params.bond_substeps);
+        if let Some(m) = self.mean_contacts {
+            world.model.params.multi_rate_mean_contacts = m;
+        }
         world.set_bond_substeps(if Self::in_progress(world) {
             substeps
         } else {

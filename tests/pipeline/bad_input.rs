@@ -57,6 +57,10 @@ fn bad_pipeline_files_exit_2_naming_the_problem() {
             "adaptive staples step multi-rate, but bond_substeps = 1",
         ),
         (
+            "bad/mean_contacts_single_rate.toml",
+            "[pull] mean_contacts acts on the multi-rate step only",
+        ),
+        (
             "bad/adaptive_thresholds.toml",
             "[pull] adaptive: rigid_below = 2",
         ),

@@ -103,7 +103,10 @@ fn a_job_whose_lane_was_killed_goes_back_in_front_when_a_lane_starts() {
         .expect("bash runs");
     let t0 = std::time::Instant::now();
     while ran().is_empty() {
-        assert!(t0.elapsed().as_secs() < 60, "the lane never started its job");
+        assert!(
+            t0.elapsed().as_secs() < 60,
+            "the lane never started its job"
+        );
         std::thread::sleep(std::time::Duration::from_millis(50));
     }
     // As at a session's end: the lane and its job die without a word.

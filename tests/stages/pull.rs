@@ -203,6 +203,29 @@ fn bond_substeps_leave_the_bed_at_the_pull_s_start_bit_identical() {
     assert_eq!(multi_dt, 4.0 * single_dt);
 }
 
+/// `[pull] mean_contacts` is the model's `multi_rate_mean_contacts` for the pull alone: set
+/// either way the multi-rate pull ends bit-identical, and it is not the pull without it.
+#[test]
+fn the_pull_s_mean_contacts_are_the_model_s_for_the_pull_alone() {
+    let (settled, _) = bed::settled();
+    let end = |on_pull: Option<bool>, on_model: bool| {
+        let pull = Pull {
+            bond_substeps: Some(4),
+            mean_contacts: on_pull,
+            max_extension_ratio: 0.03,
+            ..short_pull(vec![])
+        };
+        let mut w = settled.clone();
+        w.model.params.multi_rate_mean_contacts = on_model;
+        let rec = pull.run(&mut w, |_, _| {});
+        assert!(rec.failure.is_none());
+        (w.particles.position, rec.force)
+    };
+    let on_pull = end(Some(true), false);
+    assert!(on_pull == end(None, true), "the two settings differ");
+    assert!(on_pull != end(None, false), "mean contacts changed nothing");
+}
+
 /// A pull of the small bed to u/L = 0.08 at ten times the quasi-static speed, sampled every
 /// 0.01, with short relaxations and snapshots at `snapshots`.
 fn short_pull(snapshots: Vec<f64>) -> Pull {

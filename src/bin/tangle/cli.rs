@@ -133,16 +133,17 @@ pub enum Command {
         one_way: bool,
     },
     /// The reproduction report: the paper's nine claims judged on a run of
-    /// `pipelines/reproduce.toml`, with the quasi-static and finite-size checks; writes the
+    /// `pipelines/reproduce.toml`, with the checks of the pull and the finite-size check; writes the
     /// Markdown report and, in the folder of its stem, its figures, CSV tables and the digests
     /// that keep each job's measurement once its states are gone.
     Reproduce {
         /// The reproduction grid: `PIPELINE[=RUN_FOLDER]` (the run folder defaults to
         /// `<runs>/<pipeline name>`), e.g. pipelines/reproduce.toml.
         main: String,
-        /// The same beds pulled at other speeds (the quasi-static check), `PIPELINE[=RUN_FOLDER]`.
-        #[arg(long = "speed", value_name = "PIPELINE")]
-        speeds: Vec<String>,
+        /// The same beds pulled another way, `PIPELINE[=RUN_FOLDER]`: at other speeds (the
+        /// quasi-static check) or with adaptive staples.
+        #[arg(long = "check", visible_alias = "speed", value_name = "PIPELINE")]
+        checks: Vec<String>,
         /// Other bundle sizes (the finite-size check), `PIPELINE[=RUN_FOLDER]`.
         #[arg(long = "size", value_name = "PIPELINE")]
         sizes: Vec<String>,

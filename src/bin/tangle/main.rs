@@ -376,7 +376,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         }
         Command::Reproduce {
             main,
-            speeds,
+            checks,
             sizes,
             runs,
             out,
@@ -385,7 +385,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let source = |a: &String| Source::parse(a, &runs).map_err(|e| BadInput(e.to_string()));
             let inputs = tangle::analysis::reproduction_report::ReportInputs {
                 main: source(&main)?,
-                speeds: speeds.iter().map(source).collect::<Result<_, _>>()?,
+                checks: checks.iter().map(source).collect::<Result<_, _>>()?,
                 sizes: sizes.iter().map(source).collect::<Result<_, _>>()?,
             };
             let verdicts = tangle::analysis::reproduction_report::write_report(&inputs, &out)?;

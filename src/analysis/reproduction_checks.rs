@@ -1,0 +1,198 @@
+//! The report's checks of the pull's shortcuts: the same beds pulled another way (at another
+//! speed: the quasi-static check; with adaptive staples), paired with the main run's pulls by
+//! (θ, seed, N) and set against the main run's seed noise.
+
+use super::claims::pm;
+use super::reproduction::{PullData, RunData};
+use crate::model_study::paired_difference_ci95;
+use crate::pipeline::PipelineSpec;
+use std::fmt::Write as _;
+
+/// How `other` pulls the main run's beds, in words: its speed relative to the main run's
+/// (from the runs' pulls, `speed_factor`) and its staple model where they differ.
+pub fn pull_label(main: &PipelineSpec, other: &PipelineSpec, speed_factor: f64) -> String {
+    let mut parts = Vec::new();
+    if speed_factor.is_finite() && (speed_factor - 1.0).abs() > 1e-6 {
+        parts.push(format!("speed ×{speed_factor:.2}"));
+    }
+    let (a, b) = (&main.pull, &other.pull);
+    let substeps =
+        |p: &crate::stage::Pull, m: &crate::ModelParams| p.bond_substeps.unwrap_or(m.bond_substeps);
+    if let Some(ad) = &b.adaptive {
+        parts.push(format!(
+            "adaptive staples (flexible above {} d, rigid below {} d)",
+            ad.flexible_above, ad.rigid_below
+        ));
+    } else if b.staple_model != a.staple_model {
+        parts.push(format!("{:?} staples", b.staple_model).to_lowercase());
+    }
+    let (na, nb) = (substeps(a, &main.model), substeps(b, &other.model));
+    if nb != na {
+        parts.push(format!("{nb} bond sub-steps"));
+    }
+    if parts.is_empty() {
+        "the same pull".into()
+    } else {
+        parts.join(", ")
+    }
+}
+
+/// The standard deviation over the main run's seeds of `f` (NaN under 2 finite values).
+fn seed_sd(pulls: &[&PullData], f: &dyn Fn(&PullData) -> f64) -> f64 {
+    let v: Vec<f64> = pulls
+        .iter()
+        .map(|p| f(p))
+        .filter(|x| x.is_finite())
+        .collect();
+    if v.len() < 2 {
+        return f64::NAN;
+    }
+    let m = v.iter().sum::<f64>() / v.len() as f64;
+    (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() - 1) as f64).sqrt()
+}
+
+/// The checks: each labelled run paired with the main run by (θ, seed, N), over the u/L both
+/// reached; a row's verdict is "yes" where both paired changes lie below the seed noise.
+pub fn checks_section(main: &RunData, runs: &[(String, RunData)]) -> String {
+    let mut s = String::from("## Checks of the pull: speed and staple model\n\n");
+    if runs.is_empty() {
+        s.push_str("Pending: no pulls of the same beds at other speeds or with other staples yet (`pipelines/reproduce_speed_half.toml`, `reproduce_speed_double.toml`, `reproduce_adaptive.toml`).\n\n");
+        return s;
+    }
+    s.push_str("The same beds (the main run's vibration states) pulled another way, paired with the main run's pulls by (θ, seed, N) over the u/L both reached: at other speeds (the quasi-static check: if the default is quasi-static, halving or doubling it changes nothing beyond chance) and with adaptive staples (issue 19's shortcut: if it changes nothing beyond chance, the grid may pull that way). Seed noise: the standard deviation over the seeds of the main run's value at that (θ, N), over the same u/L (none with one seed).\n\n| pulled with | θ | N | pairs | up to u/L | Δ⟨ln F_s⟩ (paired) | seed noise of ⟨ln F_s⟩ | Δ⟨T⟩ during the pull (paired) | seed noise of ⟨T⟩ | below the noise |\n|---|---|---|---|---|---|---|---|---|---|\n");
+    for (label, r) in runs {
+        for th in r.thetas() {
+            for n in r.cycles_of(th) {
+                let (mine, theirs) = (main.pulls_at(th, n), r.pulls_at(th, n));
+                let pairs: Vec<_> = theirs
+                    .iter()
+                    .filter_map(|p| Some((mine.iter().find(|m| m.seed == p.seed)?, *p)))
+                    .collect();
+                if pairs.is_empty() {
+                    continue;
+                }
+                let until = pairs
+                    .iter()
+                    .map(|(a, b)| a.reach().min(b.reach()))
+                    .fold(f64::INFINITY, f64::min);
+                let col = |f: &dyn Fn(&PullData) -> f64| -> (Vec<f64>, Vec<f64>) {
+                    pairs.iter().map(|(a, b)| (f(b), f(a))).unzip()
+                };
+                let lnf = |p: &PullData| p.mean_ln_until(until);
+                let t = |p: &PullData| p.mean_tracked_t_until(until);
+                let ((lf_o, lf_m), (t_o, t_m)) = (col(&lnf), col(&t));
+                let (dl, dt) = (
+                    paired_difference_ci95(&lf_o, &lf_m),
+                    paired_difference_ci95(&t_o, &t_m),
+                );
+                // The noise is over every seed of the default at (θ, N), paired or not; one
+                // seed has none to judge by.
+                let (nl, nt) = (seed_sd(&mine, &lnf), seed_sd(&mine, &t));
+                let verdict = if nl.is_nan() || nt.is_nan() {
+                    "undecided (the default has under 2 seeds here)"
+                } else if dl.0.abs() < nl && dt.0.abs() < nt {
+                    "yes"
+                } else {
+                    "no"
+                };
+                let noise = |x: f64| {
+                    if x.is_nan() {
+                        "–".to_string()
+                    } else {
+                        format!("{x:.3}")
+                    }
+                };
+                let _ = writeln!(
+                    s,
+                    "| {label} | {th}° | {n} | {} | {until:.2} | {} | {} | {} | {} | {verdict} |",
+                    pairs.len(),
+                    pm(dl),
+                    noise(nl),
+                    pm(dt),
+                    noise(nt),
+                );
+            }
+        }
+    }
+    s.push('\n');
+    s
+}
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::reproduction::PullData;
+    use crate::analysis::tracking::EntanglementTrack;
+
+    /// A θ = 90°, N = 0 pull of `seed` whose strengths average ln F = `ln_f` and whose
+    /// tracked ⟨T⟩ is `t` throughout, to u/L = 1.
+    fn pull(seed: u64, ln_f: f64, t: f64) -> PullData {
+        let mut track = EntanglementTrack::every(0.5);
+        track.at = vec![0.0, 0.5, 1.0];
+        track.mean_t = vec![t; 3];
+        PullData {
+            theta: 90.0,
+            seed,
+            strengths: vec![ln_f.exp(); 2],
+            strength_at: vec![0.3, 0.6],
+            ratio: vec![0.0, 1.0],
+            track,
+            ..PullData::default()
+        }
+    }
+
+    fn run(speed: f64, pulls: Vec<PullData>) -> RunData {
+        RunData {
+            pulls,
+            pull_speed: speed,
+            ..RunData::default()
+        }
+    }
+
+    #[test]
+    fn a_check_sets_the_paired_change_against_the_seed_noise() {
+        // Seeds of the default 1 apart in ⟨ln F_s⟩ and 0.5 in ⟨T⟩.
+        let main = run(
+            1.0,
+            vec![pull(1, -4.0, 2.0), pull(2, -3.0, 2.5), pull(3, -5.0, 1.5)],
+        );
+        let near = run(2.0, vec![pull(1, -3.9, 2.05), pull(2, -2.9, 2.55)]);
+        let s = checks_section(&main, &[("speed ×2.00".into(), near)]);
+        assert!(
+            s.contains("| speed ×2.00 | 90° | 0 | 2 | 1.00 | 0.100 ± 0.000 | 1.000 |"),
+            "{s}"
+        );
+        assert!(s.trim_end().ends_with("| yes |"), "{s}");
+        // A change as large as the seeds' spread is not quasi-static.
+        let far = run(2.0, vec![pull(1, -2.5, 2.0), pull(2, -1.5, 2.5)]);
+        assert!(
+            checks_section(&main, &[("x".into(), far)])
+                .trim_end()
+                .ends_with("| no |")
+        );
+        // One seed of the default has no noise to judge by.
+        let one = run(1.0, vec![pull(1, -4.0, 2.0)]);
+        let near = run(2.0, vec![pull(1, -3.9, 2.05)]);
+        let s = checks_section(&one, &[("x".into(), near)]);
+        assert!(s.contains("| – |") && s.contains("undecided"), "{s}");
+    }
+
+    #[test]
+    fn a_check_is_labelled_by_what_its_pull_changes() {
+        let spec = |pull: &str| {
+            PipelineSpec::parse(&format!(
+                "[grid]\ntheta_deg = [90.0]\ncycles = [0]\nseeds = [1]\n[pull]\n{pull}\n"
+            ))
+            .unwrap()
+        };
+        let main = spec("max_extension_ratio = 1.6");
+        assert_eq!(pull_label(&main, &main, 1.0), "the same pull");
+        assert_eq!(pull_label(&main, &main, 2.0), "speed ×2.00");
+        let adaptive = spec(
+            "bond_substeps = 5\nmean_contacts = true\nadaptive = { flexible_above = 0.5, rigid_below = 0.25 }",
+        );
+        assert_eq!(
+            pull_label(&main, &adaptive, 1.0),
+            "adaptive staples (flexible above 0.5 d, rigid below 0.25 d), 5 bond sub-steps"
+        );
+    }
+}
