@@ -4,33 +4,39 @@
 #
 #   tools/reproduce_queue.sh [RUNS] > RUNS/queue.txt        (RUNS default ../runs)
 #
-# First the θ = 90° beds and the quasi-static check (the default speed against half and double
-# at N = 0 and 100, seed by seed: if the default is not quasi-static every main pull must be
-# redone, so it is learnt first) with the adaptive staples' check beside it (the same beds
-# pulled adaptive, pipelines/reproduce_adaptive.toml: if it holds, the rest may pull cheaper),
-# the unconfined vibrations, then the θ = 20° vibrations and
-# N = 0 pulls, then the main grid's other pulls from the largest N down. Jobs done already
-# return at once when their turn comes; the finite-size runs are left to `make reproduce`.
+# First the beds, seed by seed their vibrations and pulls at N = 0 of both angles (claim 1, and
+# the seed noise every check is judged by), each pull beside its checks: the same bed pulled at double speed
+# (the quasi-static check, θ = 90°) and with adaptive staples (pipelines/reproduce_adaptive.toml:
+# if that holds, the rest may pull cheaper); then the same at N = 100; the unconfined
+# vibrations; the half-speed pulls (the costliest check: 2x a default pull's time);
+# then the main grid's other pulls from the largest N down. Jobs done already return at once
+# when their turn comes; the finite-size runs are left to `make reproduce`.
 set -u
 R=$(realpath -m "${1:-../runs}")
 M="pipelines/reproduce.toml $R/reproduce"
 H="pipelines/reproduce_speed_half.toml $R/reproduce_speed_half"
 D="pipelines/reproduce_speed_double.toml $R/reproduce_speed_double"
 A="pipelines/reproduce_adaptive.toml $R/reproduce_adaptive"
-for s in 1 2 3; do echo "$M theta090.0_seed$s/pluviation"; done
-for s in 1 2 3; do echo "$M theta090.0_seed$s/vibration"; done
 for s in 1 2 3; do
-  for n in 0 100; do
-    echo "$M theta090.0_seed$s/pull_N$n"
-    echo "$D theta090.0_seed$s/pull_N$n"
-    echo "$A theta090.0_seed$s/pull_N$n"
-    echo "$H theta090.0_seed$s/pull_N$n"
-  done
+  for t in 090.0 020.0; do echo "$M theta${t}_seed$s/pluviation"; done
+done
+for s in 1 2 3; do
+  # A pull needs its vibration's N = 0 state, written as that vibration starts.
+  for t in 090.0 020.0; do echo "$M theta${t}_seed$s/vibration"; done
+  for t in 090.0 020.0; do echo "$M theta${t}_seed$s/pull_N0"; done
+  echo "$A theta090.0_seed$s/pull_N0"
+  echo "$D theta090.0_seed$s/pull_N0"
+  echo "$A theta020.0_seed$s/pull_N0"
+done
+for s in 1 2 3; do
+  echo "$M theta090.0_seed$s/pull_N100"
+  echo "$A theta090.0_seed$s/pull_N100"
+  echo "$D theta090.0_seed$s/pull_N100"
 done
 for s in 1 2 3; do echo "$M theta090.0_seed$s/unconfined"; done
-for s in 1 2 3; do echo "$M theta020.0_seed$s/pluviation"; done
-for s in 1 2 3; do echo "$M theta020.0_seed$s/vibration"; done
-for s in 1 2 3; do echo "$M theta020.0_seed$s/pull_N0"; echo "$A theta020.0_seed$s/pull_N0"; done
+for s in 1 2 3; do
+  for n in 0 100; do echo "$H theta090.0_seed$s/pull_N$n"; done
+done
 for n in 5000 1000 300 10; do
   for s in 1 2 3; do
     for t in 020.0 090.0; do echo "$M theta${t}_seed$s/pull_N$n"; done
