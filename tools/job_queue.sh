@@ -9,16 +9,21 @@
 # spaces). Each lane takes the first line (lanes share the file through flock on QUEUE.lock),
 # runs it on one thread at nice 19 (so a build or a test run on the machine comes first), and
 # appends its output to LOG; with AFTER_PID it starts once that process has ended. A job of a
-# pipeline named reproduce_speed_* or reproduce_adaptive first gets the main run's beds linked in
-# (tools/link_beds.sh, from the folder beside OUT named reproduce). A job that fails goes to the back of the queue,
-# at most 3 tries (counted in QUEUE.tries), after a pause of JOB_QUEUE_RETRY_S seconds (60):
-# one whose input another lane is still computing comes round again. A job stopped by a signal goes back to the front and ends its lane, so
+# pipeline named reproduce_speed_* or reproduce_adaptive first gets the main run's beds linked
+# in (tools/link_beds.sh, from the folder beside OUT named reproduce).
+#
+# A job that fails goes to the back of the queue, at most 3 tries (counted in QUEUE.tries),
+# after a pause of JOB_QUEUE_RETRY_S seconds (60). A job that is not ready (exit 4: its input
+# is still being computed, or another lane holds it) goes back second in line, no try
+# counted, so it keeps its place in the order. A job stopped by a signal goes back to the
+# front and ends its lane, so
 #   pkill -TERM -f 'tangle-queue run'
-# stops every lane with its checkpoints saved; start the lanes again to go on. The binary is a
-# copy of target/release/tangle made once, beside the queue (tangle-queue), so a rebuild does
-# not change it under a running grid; delete it to take a new build. Each lane notes the job it
-# is running in QUEUE.running/PID; a lane starting finds those of lanes that died without a word
-# (SIGKILL, a session's end, a reboot) and puts their jobs back in front, so none is lost.
+# stops every lane with its checkpoints saved; start the lanes again to go on. Each lane notes
+# the job it is running in QUEUE.running/PID; a lane starting finds those of lanes that died
+# without a word (SIGKILL, a session's end, a reboot) and puts their jobs back in front, so
+# none is lost. The binary is a copy of target/release/tangle made once, beside the queue
+# (tangle-queue), so a rebuild does not change it under a running grid; delete it to take a
+# new build.
 #
 #   tools/reproduce_queue.sh ../runs > ../runs/queue.txt     # the reproduction's order
 #   nohup tools/job_queue.sh ../runs/queue.txt ../runs/lane1.log &
@@ -70,7 +75,17 @@ while true; do
     exit 3
   fi
   locked "rm -f '$running/$$'"
-  if [ $rc -ne 0 ]; then
+  if [ $rc -eq 4 ]; then
+    # Not ready (its input is still being computed, or another lane holds it): second in line,
+    # no try counted, at most JOB_QUEUE_MAX_WAITS (120) times.
+    waits=$(locked "echo '$line' >> '$queue.waits'; grep -cxF '$line' '$queue.waits'")
+    if [ "$waits" -le "${JOB_QUEUE_MAX_WAITS:-120}" ]; then
+      locked "{ head -n 1 '$queue'; echo '$line'; tail -n +2 '$queue'; } > '$queue.tmp' && mv '$queue.tmp' '$queue'"
+    else
+      echo "== gave up waiting for $line after $waits tries" >> "$log"
+    fi
+    sleep ${JOB_QUEUE_RETRY_S:-60}
+  elif [ $rc -ne 0 ]; then
     tries=$(locked "echo '$line' >> '$queue.tries'; grep -cxF '$line' '$queue.tries'")
     if [ "$tries" -lt 3 ]; then
       locked "echo '$line' >> '$queue'"

@@ -18,5 +18,5 @@ pub mod spec;
 pub mod unconfined;
 pub mod unconfined_spec;
 
-pub use runner::{RunError, job_ids, run, run_measured, run_only, status};
+pub use runner::{EXIT_NOT_READY, RunError, job_ids, run, run_measured, run_only, status};
 pub use spec::{PipelineError, PipelineSpec};

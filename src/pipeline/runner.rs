@@ -30,7 +30,15 @@ pub enum RunError {
     /// code 3).
     #[error("{0}")]
     Interrupted(String),
+    /// `--only JOB` cannot start yet: its input has not completed, or another tangle holds the
+    /// job (exit code 4, [`EXIT_NOT_READY`]); nothing was computed, try again later.
+    #[error("{0}")]
+    NotReady(String),
 }
+
+/// Exit code of `tangle run --only JOB` when the job cannot start yet ([`RunError::NotReady`]):
+/// a queue of jobs (`tools/job_queue.sh`) tries it again later without counting a failure.
+pub const EXIT_NOT_READY: i32 = 4;
 
 #[derive(Debug, Clone, PartialEq)]
 enum State {
@@ -295,8 +303,11 @@ pub fn run_only(spec: &PipelineSpec, out: &Path, id: &str) -> Result<usize, RunE
         .map_err(|e| RunError::BadInput(format!("{}: cannot create: {e}", out.display())))?;
     create_dirs(std::slice::from_ref(chain))?;
     // The job's lock first, then the folder's check: a whole run starting in between sees it.
-    let _lock = Lock::acquire(&job_lock(&graph, j), &mut |m| println!("{m}"))
-        .map_err(|e| RunError::BadInput(e.to_string()))?;
+    let _lock =
+        Lock::acquire(&job_lock(&graph, j), &mut |m| println!("{m}")).map_err(|e| match e {
+            super::lock::LockError::Held { .. } => RunError::NotReady(e.to_string()),
+            _ => RunError::BadInput(e.to_string()),
+        })?;
     if let Some(holder) = Lock::live_holder(&folder_lock(out)) {
         return Err(RunError::BadInput(format!(
             "{} is held by {holder}: a whole run is writing this folder; wait for it or choose another --out",
@@ -312,7 +323,7 @@ pub fn run_only(spec: &PipelineSpec, out: &Path, id: &str) -> Result<usize, RunE
     if !input_stored(&graph, j)
         && let Some(&d) = graph.jobs[j].deps.iter().find(|&&d| !is_done(&graph, d))
     {
-        return Err(RunError::Failed(format!(
+        return Err(RunError::NotReady(format!(
             "{id}: its input {} has not completed; run that job first",
             graph.id(d)
         )));

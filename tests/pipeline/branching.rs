@@ -60,6 +60,15 @@ fn a_pull_starts_as_soon_as_its_vibration_state_is_stored() {
     );
     // The vibration job has not completed (its N = 6 state is not there yet) ...
     assert!(!chain.join("vibration_N000006.h5").exists());
+    // ... nor can it run twice: a second one is not ready (exit 4), and changes nothing.
+    let o = only("theta090.0_seed1/vibration").output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(
+        o.status.code(),
+        Some(tangle::pipeline::EXIT_NOT_READY),
+        "{err}"
+    );
+    assert!(err.contains("is held by"), "{err}");
     // ... and the pull from N = 0 runs anyway.
     let o = only("theta090.0_seed1/pull_N0").output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -70,8 +79,9 @@ fn a_pull_starts_as_soon_as_its_vibration_state_is_stored() {
     for (name, bits) in &a {
         assert!(bits == &b[name], "{name} differs from the whole run's");
     }
-    // A pull whose state is not stored yet still waits for its vibration.
+    // A pull whose state is not stored yet still waits for its vibration: exit 4, not ready
+    // (a queue tries it again later), nothing computed.
     let o = only("theta090.0_seed2/pull_N6").output().unwrap();
-    assert!(!o.status.success());
+    assert_eq!(o.status.code(), Some(tangle::pipeline::EXIT_NOT_READY));
     assert!(String::from_utf8_lossy(&o.stderr).contains("has not completed"));
 }

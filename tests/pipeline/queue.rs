@@ -1,6 +1,7 @@
 //! `tools/job_queue.sh`: lanes take jobs from the front, a failed job comes round again at
-//! most three times, a stopped one goes back to the front and ends its lane, and one whose lane
-//! was killed goes back to the front when a lane starts. The tangle it
+//! most three times, a stopped one goes back to the front and ends its lane, one not ready
+//! yet comes round second in line without counting a try, and one whose lane was killed goes
+//! back to the front when a lane starts. The tangle it
 //! runs is a stand-in (the queue runs whatever binary lies beside it), so this checks the queue
 //! alone; the jobs themselves are the pipeline's, tested elsewhere.
 
@@ -122,5 +123,43 @@ fn a_job_whose_lane_was_killed_goes_back_in_front_when_a_lane_starts() {
     assert_eq!(lane(&queue, &log), 0);
     assert_eq!(ran(), "a/one\na/one\na/two\n");
     assert_eq!(std::fs::read_to_string(&queue).unwrap(), "");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_job_that_is_not_ready_keeps_its_place_and_counts_no_try() {
+    let dir = std::env::temp_dir().join(format!("tangle-queue-wait-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    // The stand-in: wait* jobs are not ready (exit 4) their first 4 times.
+    let fake = dir.join("tangle-queue");
+    let ran = dir.join("ran");
+    std::fs::write(
+        &fake,
+        format!(
+            "#!/bin/bash\necho \"${{@: -1}}\" >> {r}\ncase \"${{@: -1}}\" in wait*) [ $(grep -c wait {r}) -le 4 ] && exit 4;; esac\nexit 0\n",
+            r = ran.display()
+        ),
+    )
+    .unwrap();
+    Command::new("chmod").arg("+x").arg(&fake).status().unwrap();
+    let queue = dir.join("queue.txt");
+    let out = dir.join("out");
+    let line = |job: &str| format!("pipelines/quick.toml {} {job}\n", out.display());
+    std::fs::write(
+        &queue,
+        [
+            "wait_x", "a/one", "a/two", "a/three", "a/four", "a/five", "a/six",
+        ]
+        .map(line)
+        .concat(),
+    )
+    .unwrap();
+    assert_eq!(lane(&queue, &dir.join("lane.log")), 0);
+    // Each time it comes round second in line; three failures would have dropped it.
+    assert_eq!(
+        std::fs::read_to_string(&ran).unwrap(),
+        "wait_x\na/one\nwait_x\na/two\nwait_x\na/three\nwait_x\na/four\nwait_x\na/five\na/six\n"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -21,6 +21,11 @@ pub struct BadInput(pub String);
 #[error("{0}")]
 struct Interrupted(String);
 
+/// A single job that cannot start yet (exit code 4): its input is not done, or it is held.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+struct NotReady(String);
+
 fn main() {
     let cli = Cli::parse();
     let code = match run(cli) {
@@ -31,6 +36,8 @@ fn main() {
                 2
             } else if e.downcast_ref::<Interrupted>().is_some() {
                 tangle::interrupt::EXIT_INTERRUPTED
+            } else if e.downcast_ref::<NotReady>().is_some() {
+                tangle::pipeline::EXIT_NOT_READY
             } else {
                 1
             }
@@ -213,6 +220,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     }
                     Err(tangle::pipeline::RunError::BadInput(m)) => Err(BadInput(m).into()),
                     Err(tangle::pipeline::RunError::Interrupted(m)) => Err(Interrupted(m).into()),
+                    Err(tangle::pipeline::RunError::NotReady(m)) => Err(NotReady(m).into()),
                     Err(e) => Err(e.into()),
                 };
             }
