@@ -126,8 +126,8 @@ paper: build pyenv
 ## make reproduce: the reproduction of the paper (issue 23, docs/reproduction.md). Runs or resumes
 ## pipelines/reproduce.toml into $(REPRODUCE_RUNS)/reproduce (100-staple bundles: about a day
 ## of this 2-core machine, see the file), then the checks of the pull (the same beds, linked
-## in, pulled at half and double speed and with adaptive staples) and the finite-size check (50, 300 and 1,000
-## staples), then regenerates the report. Each run resumes where it stopped; Ctrl-C is safe.
+## in, pulled at half and double speed and with adaptive staples) and the finite-size check
+## (50, 300 and 1,000 staples), then regenerates the report. Each run resumes where it stopped; Ctrl-C is safe.
 ## Jobs whose measurement the committed digests hold (docs/reproduction/digests, written by
 ## the report) are left out, so the grid goes on from a fresh machine without the states:
 ## run `make reproduce-report` and commit the report before a machine goes away.

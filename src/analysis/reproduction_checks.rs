@@ -117,10 +117,10 @@ pub fn checks_section(main: &RunData, runs: &[(String, RunData)]) -> String {
     s.push('\n');
     s
 }
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::analysis::reproduction::PullData;
     use crate::analysis::tracking::EntanglementTrack;
 
     /// A θ = 90°, N = 0 pull of `seed` whose strengths average ln F = `ln_f` and whose

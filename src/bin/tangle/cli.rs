@@ -133,8 +133,8 @@ pub enum Command {
         one_way: bool,
     },
     /// The reproduction report: the paper's nine claims judged on a run of
-    /// `pipelines/reproduce.toml`, with the checks of the pull and the finite-size check; writes the
-    /// Markdown report and, in the folder of its stem, its figures, CSV tables and the digests
+    /// `pipelines/reproduce.toml`, with the checks of the pull and the finite-size check; writes
+    /// the Markdown report and, in the folder of its stem, its figures, CSV tables and the digests
     /// that keep each job's measurement once its states are gone.
     Reproduce {
         /// The reproduction grid: `PIPELINE[=RUN_FOLDER]` (the run folder defaults to
