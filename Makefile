@@ -125,8 +125,9 @@ paper: build pyenv
 
 ## make reproduce: the reproduction of the paper (issue 23, docs/reproduction.md). Runs or resumes
 ## pipelines/reproduce.toml into $(REPRODUCE_RUNS)/reproduce (100-staple bundles: about a day
-## of this 2-core machine, see the file), then the checks of the pull (the same beds, linked
-## in, pulled at half and double speed and with adaptive staples) and the finite-size check
+## of this 2-core machine, see the file), then the checks of the protocol (the same beds,
+## linked in, pulled at half and double speed and with adaptive staples, or vibrated with
+## flexible staples) and the finite-size check
 ## (50, 300 and 1,000 staples), then regenerates the report. Each run resumes where it stopped; Ctrl-C is safe.
 ## Jobs whose measurement the committed digests hold (docs/reproduction/digests, written by
 ## the report) are left out, so the grid goes on from a fresh machine without the states:
@@ -136,9 +137,9 @@ REPRODUCE_DIGESTS := --digests docs/reproduction/digests
 REPRODUCE_SIZES := 50 300 1000
 reproduce: build pyenv
 	TANGLE_PYTHON=$(CURDIR)/.venv/bin/python $(TANGLE) run pipelines/reproduce.toml --out $(REPRODUCE_RUNS)/reproduce $(REPRODUCE_DIGESTS)
-	@for s in speed_half speed_double adaptive; do \
-	  case $$s in speed_*) g='theta090.0_*';; *) g='theta*';; esac; \
-	  bash tools/link_beds.sh $(REPRODUCE_RUNS)/reproduce $(REPRODUCE_RUNS)/reproduce_$$s "$$g" 0 100 && \
+	@for s in speed_half speed_double adaptive flexible_vibration; do \
+	  case $$s in speed_*) l="theta090.0_* 0 100";; adaptive) l="theta* 0 100";; *) l="theta*";; esac; \
+	  bash tools/link_beds.sh $(REPRODUCE_RUNS)/reproduce $(REPRODUCE_RUNS)/reproduce_$$s $$l && \
 	  TANGLE_PYTHON=$(CURDIR)/.venv/bin/python $(TANGLE) run pipelines/reproduce_$$s.toml --out $(REPRODUCE_RUNS)/reproduce_$$s $(REPRODUCE_DIGESTS) || exit $$?; \
 	done
 	@for n in $(REPRODUCE_SIZES); do \
@@ -151,7 +152,7 @@ reproduce: build pyenv
 ## (docs/reproduction/digests/); minutes; what is not run yet is reported as pending.
 reproduce-report: build
 	$(TANGLE) reproduce pipelines/reproduce.toml --runs $(REPRODUCE_RUNS) \
-	  $(foreach s,speed_half speed_double adaptive,--check pipelines/reproduce_$(s).toml) \
+	  $(foreach s,speed_half speed_double adaptive flexible_vibration,--check pipelines/reproduce_$(s).toml) \
 	  $(foreach n,$(REPRODUCE_SIZES),--size pipelines/reproduce_size$(n).toml) \
 	  --out docs/reproduction.md
 

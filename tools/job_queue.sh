@@ -9,8 +9,9 @@
 # spaces). Each lane takes the first line (lanes share the file through flock on QUEUE.lock),
 # runs it on one thread at nice 19 (so a build or a test run on the machine comes first), and
 # appends its output to LOG; with AFTER_PID it starts once that process has ended. A job of a
-# pipeline named reproduce_speed_* or reproduce_adaptive first gets the main run's beds linked
-# in (tools/link_beds.sh, from the folder beside OUT named reproduce).
+# pipeline named reproduce_speed_*, reproduce_adaptive or reproduce_flexible_vibration first
+# gets the main run's beds linked in (tools/link_beds.sh, from the folder beside OUT named
+# reproduce: the pluviations, and the vibration states the pull checks start from).
 #
 # A job that fails goes to the back of the queue, at most 3 tries (counted in QUEUE.tries),
 # after a pause of JOB_QUEUE_RETRY_S seconds (60). A job that is not ready (exit 4: its input
@@ -65,6 +66,8 @@ while true; do
       bash tools/link_beds.sh "$(dirname "$out")/reproduce" "$out" 'theta090.0_*' 0 100 >> "$log" 2>&1 ;;
     reproduce_adaptive*)
       bash tools/link_beds.sh "$(dirname "$out")/reproduce" "$out" 'theta*' 0 100 >> "$log" 2>&1 ;;
+    reproduce_flexible_vibration*)
+      bash tools/link_beds.sh "$(dirname "$out")/reproduce" "$out" 'theta*' >> "$log" 2>&1 ;;
   esac
   echo "== $(date -u +%FT%TZ) $line" >> "$log"
   RAYON_NUM_THREADS=1 nice -n 19 "$bin" run "$pipe" --out "$out" --only "$job" >> "$log" 2>&1

@@ -4,19 +4,23 @@
 #
 #   tools/reproduce_queue.sh [RUNS] > RUNS/queue.txt        (RUNS default ../runs)
 #
-# First the beds, seed by seed their vibrations and pulls at N = 0 of both angles (claim 1, and
-# the seed noise every check is judged by), each pull beside its checks: the same bed pulled at double speed
-# (the quasi-static check, θ = 90°) and with adaptive staples (pipelines/reproduce_adaptive.toml:
-# if that holds, the rest may pull cheaper); then the same at N = 100; the unconfined
-# vibrations; the half-speed pulls (the costliest check: 2x a default pull's time);
-# then the main grid's other pulls from the largest N down. Jobs done already return at once
-# when their turn comes; the finite-size runs are left to `make reproduce`.
+# First the beds, seed by seed their vibrations and pulls at N = 0 of both angles (claim 1,
+# and the seed noise every check is judged by), each pull beside its checks: the same bed
+# pulled at double speed (the quasi-static check, θ = 90°) and with adaptive staples
+# (pipelines/reproduce_adaptive.toml: if that holds, the rest may pull cheaper); then the same
+# at N = 100; the same beds vibrated with flexible staples to N = 100 and pulled to u/L = 0.4
+# (issue 22's check of the rigid vibration); the unconfined vibrations; the half-speed pulls
+# (the costliest check: 2x a default pull's time); then the main grid's other pulls from the
+# largest N down. Jobs done already return at once when their turn comes, and a job whose
+# input is not stored yet comes round again (exit 4); the finite-size runs are left to
+# `make reproduce`.
 set -u
 R=$(realpath -m "${1:-../runs}")
 M="pipelines/reproduce.toml $R/reproduce"
 H="pipelines/reproduce_speed_half.toml $R/reproduce_speed_half"
 D="pipelines/reproduce_speed_double.toml $R/reproduce_speed_double"
 A="pipelines/reproduce_adaptive.toml $R/reproduce_adaptive"
+V="pipelines/reproduce_flexible_vibration.toml $R/reproduce_flexible_vibration"
 for s in 1 2 3; do
   for t in 090.0 020.0; do echo "$M theta${t}_seed$s/pluviation"; done
 done
@@ -32,6 +36,14 @@ for s in 1 2 3; do
   echo "$M theta090.0_seed$s/pull_N100"
   echo "$A theta090.0_seed$s/pull_N100"
   echo "$D theta090.0_seed$s/pull_N100"
+  echo "$M theta020.0_seed$s/pull_N100"
+  echo "$A theta020.0_seed$s/pull_N100"
+done
+for s in 1 2 3; do
+  for t in 020.0 090.0; do
+    echo "$V theta${t}_seed$s/vibration"
+    for n in 10 100; do echo "$V theta${t}_seed$s/pull_N$n"; done
+  done
 done
 for s in 1 2 3; do echo "$M theta090.0_seed$s/unconfined"; done
 for s in 1 2 3; do
@@ -42,4 +54,3 @@ for n in 5000 1000 300 10; do
     for t in 020.0 090.0; do echo "$M theta${t}_seed$s/pull_N$n"; done
   done
 done
-for s in 1 2 3; do echo "$M theta020.0_seed$s/pull_N100"; echo "$A theta020.0_seed$s/pull_N100"; done

@@ -1,6 +1,7 @@
-//! The report's checks of the pull's shortcuts: the same beds pulled another way (at another
-//! speed: the quasi-static check; with adaptive staples), paired with the main run's pulls by
-//! (θ, seed, N) and set against the main run's seed noise.
+//! The report's checks of the protocol's shortcuts: the same beds pulled another way (at
+//! another speed: the quasi-static check; with adaptive staples) or vibrated another way (with
+//! flexible staples: issue 22's question), paired with the main run's pulls by (θ, seed, N)
+//! and set against the main run's seed noise.
 
 use super::claims::pm;
 use super::reproduction::{PullData, RunData};
@@ -8,10 +9,15 @@ use crate::model_study::paired_difference_ci95;
 use crate::pipeline::PipelineSpec;
 use std::fmt::Write as _;
 
-/// How `other` pulls the main run's beds, in words: its speed relative to the main run's
-/// (from the runs' pulls, `speed_factor`) and its staple model where they differ.
-pub fn pull_label(main: &PipelineSpec, other: &PipelineSpec, speed_factor: f64) -> String {
+/// How `other` treats the main run's beds, in words: its vibration's staple model, its pull's
+/// speed relative to the main run's (from the runs' pulls, `speed_factor`) and its pull's
+/// staple model, where they differ.
+pub fn check_label(main: &PipelineSpec, other: &PipelineSpec, speed_factor: f64) -> String {
     let mut parts = Vec::new();
+    let model = |m: crate::rigid::StapleModel| format!("{m:?}").to_lowercase();
+    if other.vibration.staple_model != main.vibration.staple_model {
+        parts.push(format!("{} vibration", model(other.vibration.staple_model)));
+    }
     if speed_factor.is_finite() && (speed_factor - 1.0).abs() > 1e-6 {
         parts.push(format!("speed ×{speed_factor:.2}"));
     }
@@ -24,7 +30,7 @@ pub fn pull_label(main: &PipelineSpec, other: &PipelineSpec, speed_factor: f64) 
             ad.flexible_above, ad.rigid_below
         ));
     } else if b.staple_model != a.staple_model {
-        parts.push(format!("{:?} staples", b.staple_model).to_lowercase());
+        parts.push(format!("{} pull", model(b.staple_model)));
     }
     let (na, nb) = (substeps(a, &main.model), substeps(b, &other.model));
     if nb != na {
@@ -54,12 +60,12 @@ fn seed_sd(pulls: &[&PullData], f: &dyn Fn(&PullData) -> f64) -> f64 {
 /// The checks: each labelled run paired with the main run by (θ, seed, N), over the u/L both
 /// reached; a row's verdict is "yes" where both paired changes lie below the seed noise.
 pub fn checks_section(main: &RunData, runs: &[(String, RunData)]) -> String {
-    let mut s = String::from("## Checks of the pull: speed and staple model\n\n");
+    let mut s = String::from("## Checks of the protocol: pull speed, staple models\n\n");
     if runs.is_empty() {
-        s.push_str("Pending: no pulls of the same beds at other speeds or with other staples yet (`pipelines/reproduce_speed_half.toml`, `reproduce_speed_double.toml`, `reproduce_adaptive.toml`).\n\n");
+        s.push_str("Pending: no pulls of the same beds at other speeds or with other staples yet (`pipelines/reproduce_speed_half.toml`, `reproduce_speed_double.toml`, `reproduce_adaptive.toml`, `reproduce_flexible_vibration.toml`).\n\n");
         return s;
     }
-    s.push_str("The same beds (the main run's vibration states) pulled another way, paired with the main run's pulls by (θ, seed, N) over the u/L both reached: at other speeds (the quasi-static check: if the default is quasi-static, halving or doubling it changes nothing beyond chance) and with adaptive staples (issue 19's shortcut: if it changes nothing beyond chance, the grid may pull that way). Seed noise: the standard deviation over the seeds of the main run's value at that (θ, N), over the same u/L (none with one seed).\n\n| pulled with | θ | N | pairs | up to u/L | Δ⟨ln F_s⟩ (paired) | seed noise of ⟨ln F_s⟩ | Δ⟨T⟩ during the pull (paired) | seed noise of ⟨T⟩ | below the noise |\n|---|---|---|---|---|---|---|---|---|---|\n");
+    s.push_str("The same beds treated another way, paired with the main run's pulls by (θ, seed, N) over the u/L both reached: pulled at other speeds (the quasi-static check: if the default is quasi-static, halving or doubling it changes nothing beyond chance), pulled with adaptive staples (issue 19's shortcut: if it changes nothing beyond chance, the grid may pull that way), vibrated with flexible staples (issue 22: if it changes nothing beyond chance, the rigid vibration the grid uses is safe). Seed noise: the standard deviation over the seeds of the main run's value at that (θ, N), over the same u/L (none with one seed).\n\n| pulled with | θ | N | pairs | up to u/L | Δ⟨ln F_s⟩ (paired) | seed noise of ⟨ln F_s⟩ | Δ⟨T⟩ during the pull (paired) | seed noise of ⟨T⟩ | below the noise |\n|---|---|---|---|---|---|---|---|---|---|\n");
     for (label, r) in runs {
         for th in r.thetas() {
             for n in r.cycles_of(th) {
@@ -177,7 +183,7 @@ mod tests {
     }
 
     #[test]
-    fn a_check_is_labelled_by_what_its_pull_changes() {
+    fn a_check_is_labelled_by_what_it_changes() {
         let spec = |pull: &str| {
             PipelineSpec::parse(&format!(
                 "[grid]\ntheta_deg = [90.0]\ncycles = [0]\nseeds = [1]\n[pull]\n{pull}\n"
@@ -185,14 +191,17 @@ mod tests {
             .unwrap()
         };
         let main = spec("max_extension_ratio = 1.6");
-        assert_eq!(pull_label(&main, &main, 1.0), "the same pull");
-        assert_eq!(pull_label(&main, &main, 2.0), "speed ×2.00");
+        assert_eq!(check_label(&main, &main, 1.0), "the same pull");
+        assert_eq!(check_label(&main, &main, 2.0), "speed ×2.00");
         let adaptive = spec(
             "bond_substeps = 5\nmean_contacts = true\nadaptive = { flexible_above = 0.5, rigid_below = 0.25 }",
         );
         assert_eq!(
-            pull_label(&main, &adaptive, 1.0),
+            check_label(&main, &adaptive, 1.0),
             "adaptive staples (flexible above 0.5 d, rigid below 0.25 d), 5 bond sub-steps"
         );
+        let mut vibrated = main.clone();
+        vibrated.vibration.staple_model = crate::rigid::StapleModel::Rigid;
+        assert_eq!(check_label(&vibrated, &main, 1.0), "flexible vibration");
     }
 }

@@ -15,8 +15,8 @@ use std::path::Path;
 pub struct ReportInputs {
     /// The reproduction grid.
     pub main: Source,
-    /// Runs of the same beds pulled another way: at other speeds (the quasi-static check), with
-    /// adaptive staples ([`super::reproduction_checks`]).
+    /// Runs of the same beds treated another way: pulled at other speeds (the quasi-static
+    /// check) or with adaptive staples, vibrated flexible ([`super::reproduction_checks`]).
     pub checks: Vec<Source>,
     /// Runs of other bundle sizes (the finite-size check).
     pub sizes: Vec<Source>,
@@ -166,7 +166,7 @@ pub fn write_report(inputs: &ReportInputs, md: &Path) -> anyhow::Result<Vec<(u8,
                 f64::NAN
             };
             let label =
-                super::reproduction_checks::pull_label(&inputs.main.spec, &src.spec, factor);
+                super::reproduction_checks::check_label(&inputs.main.spec, &src.spec, factor);
             checks.push((label, r));
         }
     }
