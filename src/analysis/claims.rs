@@ -282,7 +282,19 @@ pub fn lognormal_best(run: &RunData) -> Claim {
         "| N | peaks | Weibull R² | normal R² | log-normal R² | exponential R² | best |\n|---|---|---|---|---|---|---|\n",
     );
     let mut best_is_lognormal = Vec::new();
-    for n in ends {
+    for &n in &ends {
+        // The paper pools three realisations: one seed's peaks are one bundle's, not the law.
+        if run.pulls_at(90.0, n).len() < 2 {
+            return pending(
+                3,
+                TITLE,
+                PAPER,
+                &format!(
+                    "θ = 90° pulls of at least 2 seeds at N = 0 and at N = {}",
+                    ends[1]
+                ),
+            );
+        }
         let pooled = run.pooled_strengths(90.0, n);
         if pooled.len() < 3 {
             return pending(3, TITLE, PAPER, "at least 3 peaks at each end");
@@ -318,7 +330,10 @@ pub fn lognormal_best(run: &RunData) -> Claim {
         paper: PAPER,
         measured: m,
         verdict,
-        reason: format!("log-normal is the best fit at {k} of the 2 ends"),
+        reason: format!(
+            "log-normal is the best fit at {k} of the 2 ends (N = 0 and N = {}, the largest N pulled so far)",
+            ends[1]
+        ),
     }
 }
 

@@ -232,3 +232,23 @@ fn force_chains_and_a_loaded_neck_are_judged_on_each_part() {
     assert_eq!(c8.verdict, Verdict::Partly, "{}", c8.reason);
     assert!(c8.reason.ends_with("θ = 90°'s: false"), "{}", c8.reason);
 }
+
+#[test]
+fn one_seed_s_peaks_do_not_decide_the_strength_law() {
+    let mut r = RunData::default();
+    for n in [0, 1000] {
+        let mut p = pull(90.0, 1, n, -3.5, 3.0, 0.5);
+        p.strengths = (1..=12).map(|k| (-4.0 + 0.1 * k as f64).exp()).collect();
+        r.pulls.push(p);
+    }
+    let c = claims::lognormal_best(&r);
+    assert_eq!(c.verdict, Verdict::Pending, "{}", c.reason);
+    assert!(c.reason.contains("2 seeds"), "{}", c.reason);
+    // A second seed at each end lets the fits speak.
+    for n in [0, 1000] {
+        let mut p = pull(90.0, 2, n, -3.5, 3.0, 0.5);
+        p.strengths = (1..=12).map(|k| (-4.05 + 0.1 * k as f64).exp()).collect();
+        r.pulls.push(p);
+    }
+    assert_ne!(claims::lognormal_best(&r).verdict, Verdict::Pending);
+}
