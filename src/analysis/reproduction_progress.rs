@@ -109,11 +109,11 @@ fn pace(left: f64, wall: f64, done: f64) -> f64 {
 }
 
 /// The progress section of the report: one table row per (run, kind). The runs of the
-/// pull's checks pull the main run's beds (`make reproduce` links them in), so give them
-/// their pull rows only.
+/// protocol's checks start from the main run's beds (`make reproduce` links them in), so the
+/// caller gives them their own rows only (pulls, and vibrations where they vibrate otherwise).
 pub fn progress_section(runs: &[(String, Vec<KindProgress>)]) -> String {
     let mut s = String::from(
-        "## Progress\n\nJobs finished and measured (on states or from digests) of those each pipeline has (the pull's checks pull the main run's beds, so only their pulls are listed); their wall time (one core each, the chains' `clock.csv`), and what the rest would take at the mean pace of the finished ones of the same kind (vibrations by cycles; unfinished jobs' checkpoints not counted; `?`: none finished to judge by).\n\n| pipeline | jobs | done | wall of those (h) | the rest (core-hours, estimate) |\n|---|---|---|---|---|\n",
+        "## Progress\n\nJobs finished and measured (on states or from digests) of those each pipeline has (the protocol's checks start from the main run's beds, so only their own jobs are listed: pulls, and vibrations where they vibrate another way); their wall time (one core each, the chains' `clock.csv`), and what the rest would take at the mean pace of the finished ones of the same kind (vibrations by cycles; unfinished jobs' checkpoints not counted; `?`: none finished to judge by).\n\n| pipeline | jobs | done | wall of those (h) | the rest (core-hours, estimate) |\n|---|---|---|---|---|\n",
     );
     let mut left = 0.0;
     let mut unknown = false;

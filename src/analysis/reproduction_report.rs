@@ -149,7 +149,12 @@ pub fn write_report(inputs: &ReportInputs, md: &Path) -> anyhow::Result<Vec<(u8,
         stale.extend(g.stale);
         let mut kinds = g.progress;
         if inputs.checks.iter().any(|s| s.spec.name == src.spec.name) {
-            kinds.retain(|k| k.kind.starts_with("pull"));
+            // A check's beds are the main run's, linked in: its own cost is its pulls, and its
+            // vibrations where it vibrates another way.
+            let own_vibration =
+                src.spec.vibration.staple_model != inputs.main.spec.vibration.staple_model;
+            kinds
+                .retain(|k| k.kind.starts_with("pull") || (own_vibration && k.kind == "vibration"));
         }
         progress.push((src.spec.name.clone(), kinds));
         Ok(g.run)
