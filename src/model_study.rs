@@ -309,6 +309,15 @@ fn moments(values: &[f64]) -> (f64, f64, f64) {
     (mean, var / n, n)
 }
 
+/// Sample standard deviation of the finite `values` (NaN under two of them).
+pub fn sample_sd(values: &[f64]) -> f64 {
+    let (_, var_of_mean, n) = moments(values);
+    if n < 2.0 {
+        return f64::NAN;
+    }
+    (var_of_mean * n).sqrt()
+}
+
 /// Student's t quantile 0.975 for `dof` degrees of freedom.
 fn t975(dof: f64) -> f64 {
     StudentsT::new(0.0, 1.0, dof.max(1.0))
@@ -353,6 +362,14 @@ pub fn paired_difference_ci95(a: &[f64], b: &[f64]) -> (f64, f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_sample_sd_is_the_n_minus_1_one_and_needs_two_values() {
+        // 2, 4, 4, 4, 5, 5, 7, 9: sum of squares about the mean 5 is 32, over 7.
+        let v = [2.0, 4.0, 4.0, 4.0, 5.0, 5.0, 7.0, 9.0, f64::NAN];
+        assert!((sample_sd(&v) - (32.0f64 / 7.0).sqrt()).abs() < 1e-12);
+        assert!(sample_sd(&[3.0]).is_nan());
+    }
 
     fn chain(seed: u64, packing: f64, wall: f64) -> ChainResult {
         ChainResult {

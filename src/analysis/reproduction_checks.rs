@@ -5,7 +5,7 @@
 
 use super::claims::pm;
 use super::reproduction::{PullData, RunData};
-use crate::model_study::paired_difference_ci95;
+use crate::model_study::{paired_difference_ci95, sample_sd};
 use crate::pipeline::PipelineSpec;
 use std::fmt::Write as _;
 
@@ -45,16 +45,7 @@ pub fn check_label(main: &PipelineSpec, other: &PipelineSpec, speed_factor: f64)
 
 /// The standard deviation over the main run's seeds of `f` (NaN under 2 finite values).
 fn seed_sd(pulls: &[&PullData], f: &dyn Fn(&PullData) -> f64) -> f64 {
-    let v: Vec<f64> = pulls
-        .iter()
-        .map(|p| f(p))
-        .filter(|x| x.is_finite())
-        .collect();
-    if v.len() < 2 {
-        return f64::NAN;
-    }
-    let m = v.iter().sum::<f64>() / v.len() as f64;
-    (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() - 1) as f64).sqrt()
+    sample_sd(&pulls.iter().map(|p| f(p)).collect::<Vec<_>>())
 }
 
 /// The checks: each labelled run paired with the main run by (θ, seed, N), over the u/L both

@@ -1,6 +1,6 @@
 //! `tangle reproduce`: `docs/reproduction.md`, its CSV tables and its figures, regenerated from
 //! the stored runs in minutes: the nine claims ([`super::claims`], [`super::claims_more`]), the
-//! checks of the pull (speed, staple model) and the finite-size check.
+//! checks of the protocol (pull speed, staple models) and the finite-size check.
 
 use super::claims::{Claim, Verdict, pm};
 use super::reproduction::RunData;
