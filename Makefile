@@ -90,7 +90,7 @@ bench-rigid: build $(BENCH_BED)
 
 ## make bench-pull: the cost of a unit of u/L pulling that bed: flexible staples (the paper's
 ## model) single-rate, with four bond sub-steps per contact step (src/multi_rate.rs), and
-## adaptive staples (src/adaptive.rs: rigid bodies that turn flexible under load, five
+## adaptive staples (src/adaptive/: rigid bodies that turn flexible under load, five
 ## sub-steps), timed in the same run over u/L = 0.0005 each; prints the ratios to single-rate.
 ## The adaptive figure is the start of a pull, while few staples carry load: its mean flexible
 ## staples is printed beside it (the 100-staple pulls to u/L = 0.25 of docs/accuracy.md hold

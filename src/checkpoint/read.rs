@@ -256,6 +256,29 @@ fn read_body(f: &hdf5::File) -> hdf5::Result<Body> {
                 "adaptive/* do not match the staple and sphere counts".into()
             ));
         }
+        let reference = if g.link_exists("reference_moment") {
+            read_vec3(&g, "reference_moment")?
+        } else {
+            Vec::new()
+        };
+        if !reference.is_empty() && reference.len() != n {
+            return Ok(Err(
+                "adaptive/reference_moment does not match the sphere count".into(),
+            ));
+        }
+        let criterion = if g.attr_names()?.iter().any(|a| a == "criterion") {
+            match read_attr_str(&g, "criterion")?.as_str() {
+                "load_change" => crate::adaptive::Criterion::LoadChange,
+                "load" => crate::adaptive::Criterion::Load,
+                other => {
+                    return Ok(Err(format!(
+                        "adaptive.criterion = {other:?} is neither load nor load_change"
+                    )));
+                }
+            }
+        } else {
+            crate::adaptive::Criterion::Load
+        };
         let num = |name: &str| -> hdf5::Result<f64> { g.attr(name)?.read_scalar::<f64>() };
         let count = |name: &str| -> hdf5::Result<u64> { g.attr(name)?.read_scalar::<u64>() };
         let small = |name: &str| -> hdf5::Result<u32> { g.attr(name)?.read_scalar::<u32>() };
@@ -265,6 +288,7 @@ fn read_body(f: &hdf5::File) -> hdf5::Result<Body> {
                 rigid_below: num("rigid_below")?,
                 quiet_checks: small("quiet_checks")?,
                 check_every: small("check_every")?,
+                criterion,
             },
             bodies,
             flexible: flexible.iter().map(|&b| b != 0).collect(),
@@ -276,6 +300,8 @@ fn read_body(f: &hdf5::File) -> hdf5::Result<Body> {
             to_rigid: count("to_rigid")?,
             kinetic_energy_dropped: num("kinetic_energy_dropped")?,
             deflection: Vec::new(),
+            reference,
+            moments: Vec::new(),
         })
     } else {
         None
@@ -398,6 +424,15 @@ mod tests {
 
     #[test]
     fn adaptive_state_round_trips_and_steps_on_bit_for_bit() {
+        adaptive_round_trip(crate::adaptive::Criterion::Load);
+    }
+
+    #[test]
+    fn adaptive_state_of_the_load_change_criterion_round_trips_and_steps_on_bit_for_bit() {
+        adaptive_round_trip(crate::adaptive::Criterion::LoadChange);
+    }
+
+    fn adaptive_round_trip(criterion: crate::adaptive::Criterion) {
         // Two staples, one flexible and one rigid, falling and spinning; stored mid-way
         // between checks, so the counters matter too.
         let mut w = World::new(Model::paper(), 1e-7, 1e-4);
@@ -413,11 +448,17 @@ mod tests {
                 },
             );
         }
-        w.make_adaptive(crate::adaptive::AdaptiveParams::default(), 5)
-            .unwrap();
+        let params = crate::adaptive::AdaptiveParams {
+            criterion,
+            ..Default::default()
+        };
+        w.make_adaptive(params, 5).unwrap();
         w.adaptive.as_mut().unwrap().flexible[1] = true;
         crate::Stepper::new(&w).run(&mut w, 57);
-        let dir = std::env::temp_dir().join(format!("tangle-rt-adaptive-{}", std::process::id()));
+        let dir = std::env::temp_dir().join(format!(
+            "tangle-rt-adaptive-{criterion:?}-{}",
+            std::process::id()
+        ));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("rt.h5");
         write_state(&path, &w, &test_meta(), &[]).unwrap();
@@ -434,6 +475,13 @@ mod tests {
             (y.params, y.wire_stiffness, y.lengths)
         );
         assert_eq!(x.since_check, 7);
+        assert_eq!(x.reference, y.reference);
+        let referenced = criterion == crate::adaptive::Criterion::LoadChange;
+        assert_eq!(
+            !x.reference.is_empty(),
+            referenced,
+            "references only with load_change"
+        );
         crate::Stepper::new(&a).run(&mut a, 200);
         crate::Stepper::new(&b).run(&mut b, 200);
         assert_eq!(

@@ -495,6 +495,13 @@ fn write_file(path: &Path, w: &World, meta: &StateMeta, series: &[Series]) -> hd
         attr_num(&g, "to_flexible", a.to_flexible)?;
         attr_num(&g, "to_rigid", a.to_rigid)?;
         attr_num(&g, "kinetic_energy_dropped", a.kinetic_energy_dropped)?;
+        // Written only where it differs from the default, so older files read the same.
+        if p.criterion == crate::adaptive::Criterion::LoadChange {
+            attr_str(&g, "criterion", "load_change")?;
+        }
+        if !a.reference.is_empty() {
+            vec3s(&g, "reference_moment", &a.reference, "N m")?;
+        }
     }
 
     for s in series {

@@ -1,4 +1,4 @@
-//! Adaptive staples (`src/adaptive.rs`, `src/step/adaptive.rs`): with no staple flexible they
+//! Adaptive staples (`src/adaptive/`, `src/step/adaptive.rs`): with no staple flexible they
 //! step the bits of rigid staples, with every staple flexible those of the multi-rate step;
 //! switching keeps momentum, follows the loads, and does not depend on the thread count.
 
@@ -6,7 +6,7 @@ use crate::common::*;
 use crate::conservation::box_scene;
 use crate::determinism::state_bits;
 use nalgebra::{UnitQuaternion, Vector3};
-use tangle::adaptive::AdaptiveParams;
+use tangle::adaptive::{AdaptiveParams, Criterion};
 use tangle::rigid::StapleModel;
 use tangle::step::RigidPath;
 use tangle::{Placement, Stepper, World};
@@ -120,20 +120,25 @@ fn lively() -> AdaptiveParams {
         rigid_below: 0.02,
         quiet_checks: 3,
         check_every: 5,
+        ..AdaptiveParams::default()
     }
 }
 
 /// Eight colliding pairs (1,728 spheres: passes split between threads), adaptive with
 /// [`lively`] thresholds for 12,000 steps, then 500 steps in which every staple is quiet, on
-/// `threads` threads.
-fn switching(threads: usize) -> World {
+/// `threads` threads, the thresholds measuring `criterion`.
+fn switching(threads: usize, criterion: Criterion) -> World {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .unwrap();
     pool.install(|| {
         let mut w = colliding_pairs(8);
-        w.make_adaptive(lively(), SUBSTEPS).unwrap();
+        let params = AdaptiveParams {
+            criterion,
+            ..lively()
+        };
+        w.make_adaptive(params, SUBSTEPS).unwrap();
         let mut s = Stepper::new(&w);
         s.run(&mut w, 12_000);
         // Ringing in free space, they never calm: then every staple quiet at once.
@@ -148,7 +153,16 @@ fn switching(threads: usize) -> World {
 
 #[test]
 fn switching_staples_are_bit_identical_for_1_and_2_threads() {
-    let one = switching(1);
+    switching_is_bit_identical_for_1_and_2_threads(Criterion::Load);
+}
+
+#[test]
+fn switching_staples_on_load_change_are_bit_identical_for_1_and_2_threads() {
+    switching_is_bit_identical_for_1_and_2_threads(Criterion::LoadChange);
+}
+
+fn switching_is_bit_identical_for_1_and_2_threads(criterion: Criterion) {
+    let one = switching(1, criterion);
     let a = one.adaptive.as_ref().unwrap();
     println!(
         "{} switches to flexible, {} to rigid, {} flexible at the end, {:.3e} J dropped",
@@ -161,7 +175,7 @@ fn switching_staples_are_bit_identical_for_1_and_2_threads() {
         a.to_flexible > 0 && a.to_rigid > 0,
         "switches both ways must happen"
     );
-    let two = switching(2);
+    let two = switching(2, criterion);
     assert!(
         state_bits(&one) == state_bits(&two),
         "2 threads differ from 1"
@@ -259,4 +273,90 @@ fn a_loaded_staple_turns_flexible_an_unloaded_one_stays_rigid_and_it_turns_back_
     );
     assert_eq!(a.flexible, vec![false, false], "{:?}", a.deflection);
     assert_eq!((a.to_flexible, a.to_rigid), (1, 1));
+}
+
+/// Distance (m) of staple `k`'s middle crown sphere from the line through its corners.
+fn crown_sag(w: &World, k: usize) -> f64 {
+    let shape = staple(90.0);
+    let first = w.staples.first_sphere[k] as usize;
+    let x = &w.particles.position;
+    let (a, b) = (x[first + shape.corner1], x[first + shape.corner2]);
+    let m = x[first + (shape.corner1 + shape.corner2) / 2];
+    let axis = (b - a).normalize();
+    let r = m - a;
+    (r - axis * r.dot(&axis)).norm()
+}
+
+#[test]
+fn on_load_change_a_steadily_loaded_staple_stays_rigid_and_a_changed_load_turns_it_flexible() {
+    // One staple in free space, its crown in three-point bending (corners pushed one way,
+    // the middle the other) from the start: the `load` criterion makes it flexible within a
+    // few checks (the test above), `load_change` keeps it rigid, since the load it was frozen
+    // under does not change.
+    let m = model(|p| p.gravity = 0.0);
+    let mut w = World::new(m, default_dt(&m), 0.1e-3);
+    w.add_staple(
+        &staple(90.0),
+        &Placement {
+            position: Vector3::zeros(),
+            orientation: UnitQuaternion::identity(),
+            velocity: Vector3::zeros(),
+            angular_velocity: Vector3::zeros(),
+        },
+    );
+    let shape = staple(90.0);
+    let (c1, c2) = (shape.corner1, shape.corner2);
+    let middle = (c1 + c2) / 2;
+    let bend = |w: &mut World, f: f64| {
+        let e = &mut w.particles.external_force;
+        e[c1].z = 0.5 * f;
+        e[c2].z = 0.5 * f;
+        e[middle].z = -f;
+    };
+    let f = 5e-3; // about 1.4 wire diameters of deflection, on the criterion's scale
+    bend(&mut w, f);
+    let straight = crown_sag(&w, 0);
+    let params = AdaptiveParams {
+        criterion: Criterion::LoadChange,
+        ..AdaptiveParams::default()
+    };
+    w.make_adaptive(params, SUBSTEPS).unwrap();
+    w.drag = 300.0;
+    let mut s = Stepper::new(&w);
+    s.run(&mut w, 500);
+    let a = w.adaptive.as_ref().unwrap();
+    assert_eq!(a.flexible, vec![false], "{:?}", a.deflection);
+    assert!(
+        !a.reference.is_empty(),
+        "the first check takes the references"
+    );
+    // The load doubled: the change is the first load's again, past the threshold.
+    bend(&mut w, 2.0 * f);
+    s.run(&mut w, 30);
+    let a = w.adaptive.as_ref().unwrap();
+    assert_eq!(a.flexible, vec![true], "{:?}", a.deflection);
+    // Held, the staple bends under it and calms (the drag); once its load has kept steady
+    // for the quiet checks it is frozen as it is, bent.
+    s.run(&mut w, 40_000);
+    assert!(s.failure().is_none(), "{:?}", s.failure());
+    let a = w.adaptive.as_ref().unwrap();
+    assert_eq!(a.flexible, vec![false], "{:?}", a.deflection);
+    assert_eq!((a.to_flexible, a.to_rigid), (1, 1));
+    let sag = crown_sag(&w, 0);
+    println!("crown sag: straight {straight:.3e} m, frozen under 10 mN {sag:.3e} m");
+    assert!(
+        sag - straight > 1e-6,
+        "frozen bent: {sag:e} against {straight:e}"
+    );
+    // Still frozen bent a while on, under the same load.
+    s.run(&mut w, 2_000);
+    assert_eq!(w.adaptive.as_ref().unwrap().flexible, vec![false]);
+    assert!((crown_sag(&w, 0) - sag).abs() < 1e-9);
+    // Eased back to the first load (not released: the watch bounds the kinetic energy by the
+    // work the external forces present could do), the change is past the threshold again.
+    bend(&mut w, f);
+    s.run(&mut w, 30);
+    let a = w.adaptive.as_ref().unwrap();
+    assert_eq!(a.flexible, vec![true], "{:?}", a.deflection);
+    assert!(s.failure().is_none(), "{:?}", s.failure());
 }

@@ -64,6 +64,7 @@ fn bad_pipeline_files_exit_2_naming_the_problem() {
             "bad/adaptive_thresholds.toml",
             "[pull] adaptive: rigid_below = 2",
         ),
+        ("bad/adaptive_criterion.toml", "`load_change`"),
         ("bad/does_not_exist.toml", "cannot read"),
     ] {
         let out = temp_dir("bad-out");
@@ -267,6 +268,7 @@ fn bench_pull_prints_its_figures_and_refuses_bad_options() {
             "rigid_below = 0.9",
         ),
         (vec!["--flexible-above", "2"], "add --model adaptive"),
+        (vec!["--load-change"], "add --model adaptive"),
         (
             vec!["--state", "/nonexistent/bed.h5"],
             "/nonexistent/bed.h5",

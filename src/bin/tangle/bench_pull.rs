@@ -2,7 +2,7 @@
 
 use crate::BadInput;
 use crate::cli::{PullArgs, PullModel};
-use tangle::adaptive::AdaptiveParams;
+use tangle::adaptive::{AdaptiveParams, Criterion};
 use tangle::pull_bench::{PullBench, settled_bed, time_pull};
 use tangle::rigid::StapleModel;
 
@@ -25,11 +25,16 @@ pub fn run(a: &PullArgs) -> anyhow::Result<()> {
         flexible_above: a.flexible_above,
         rigid_below: a.rigid_below,
         quiet_checks: a.quiet_checks,
+        criterion: if a.load_change {
+            Criterion::LoadChange
+        } else {
+            Criterion::Load
+        },
         ..AdaptiveParams::default()
     };
     if !adaptive && params != AdaptiveParams::default() {
         return Err(BadInput(
-            "--flexible-above, --rigid-below and --quiet-checks set adaptive staples' switching: add --model adaptive or drop them".into(),
+            "--flexible-above, --rigid-below, --quiet-checks and --load-change set adaptive staples' switching: add --model adaptive or drop them".into(),
         )
         .into());
     }

@@ -369,7 +369,7 @@ pub struct PullArgs {
     #[arg(long)]
     pub state: Option<PathBuf>,
     /// Staple model of the pull (adaptive: rigid bodies that turn flexible under load,
-    /// `src/adaptive.rs`, an experiment).
+    /// `src/adaptive/`, an experiment).
     #[arg(long, value_enum, default_value_t = PullModel::Flexible)]
     pub model: PullModel,
     /// Adaptive pulls: a rigid staple turns flexible above this deflection under its loads,
@@ -382,6 +382,10 @@ pub struct PullArgs {
     /// Adaptive pulls: checks in a row a staple must stay quiet before it turns rigid.
     #[arg(long, default_value_t = tangle::adaptive::AdaptiveParams::default().quiet_checks)]
     pub quiet_checks: u32,
+    /// Adaptive pulls: the thresholds measure the change of a staple's loads since it was
+    /// frozen (the `load_change` criterion), not the loads themselves.
+    #[arg(long)]
+    pub load_change: bool,
     /// Timed stretch of the pull proper, u/L.
     #[arg(long, default_value_t = 0.002)]
     pub until: f64,
@@ -453,7 +457,7 @@ pub enum Knob {
     /// Bond sub-steps per contact step of flexible staples (`src/multi_rate.rs`; the seed
     /// study's pull, the hooked pair's whole run).
     BondSubsteps,
-    /// Adaptive staples (`src/adaptive.rs`; the seed study's pull, the hooked pair's whole
+    /// Adaptive staples (`src/adaptive/`; the seed study's pull, the hooked pair's whole
     /// run): 0 flexible staples as before, v > 0 adaptive with `flexible_above` = v and
     /// `rigid_below` = v/2 wire diameters, five bond sub-steps and contacts on the mean motion.
     Adaptive,

@@ -29,10 +29,33 @@
 //! replaces the spheres' velocities by the rigid fit (momentum and angular momentum kept) and
 //! reports the kinetic energy that dropped.
 
+mod cut_loads;
+mod load_change;
+
+pub use cut_loads::{cut_deflection, cut_moments, load_deflection, stored_deflection};
+
 use crate::particles::{Particles, Staples};
 use crate::rigid::RigidBodies;
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Vector3;
 use rayon::prelude::*;
+
+/// What the switching thresholds measure.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Criterion {
+    /// The deflection the staple's whole present load would cause.
+    #[default]
+    Load,
+    /// The deflection the change of its load since it was frozen would cause.
+    LoadChange,
+}
+
+impl Criterion {
+    /// True for the default (so configurations without the field keep their hashes).
+    pub fn is_load(&self) -> bool {
+        *self == Criterion::Load
+    }
+}
 
 /// When staples switch, in wire diameters of deflection and in checks.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -46,6 +69,9 @@ pub struct AdaptiveParams {
     pub quiet_checks: u32,
     /// Steps between checks.
     pub check_every: u32,
+    /// What the thresholds measure: `load` (the default) or `load_change`.
+    #[serde(skip_serializing_if = "Criterion::is_load")]
+    pub criterion: Criterion,
 }
 
 impl Default for AdaptiveParams {
@@ -60,6 +86,7 @@ impl Default for AdaptiveParams {
             rigid_below: 0.25,
             quiet_checks: 20,
             check_every: 10,
+            criterion: Criterion::Load,
         }
     }
 }
@@ -110,9 +137,17 @@ pub struct Adaptive {
     pub to_rigid: u64,
     /// Kinetic energy dropped by the switches to rigid (deformation modes' share), J.
     pub kinetic_energy_dropped: f64,
-    /// Per staple, the last check's deflections under its loads and from its bonds' stored
-    /// energy (flexible staples; 0 for rigid ones), m (scratch, reused).
+    /// Per staple, the last check's deflections under its loads (with `load_change`: under
+    /// the change of its loads since its reference) and from its bonds' stored energy
+    /// (flexible staples; 0 for rigid ones), m (scratch, reused).
     pub deflection: Vec<(f64, f64)>,
+    /// `load_change` only, per sphere: the reference moment at the cut after it (N·m) — for a
+    /// rigid staple when it was frozen, in its body's frame; for a flexible one where its quiet
+    /// stretch began, in the world's. Empty before the first check (and with `load`).
+    pub reference: Vec<Vector3<f64>>,
+    /// `load_change` only, per sphere: the last check's moment at the cut after it, N·m, in
+    /// the world's frame (scratch, reused).
+    pub moments: Vec<Vector3<f64>>,
 }
 
 impl Adaptive {
@@ -140,6 +175,8 @@ impl Adaptive {
             to_rigid: 0,
             kinetic_energy_dropped: residual.kinetic_energy_lost,
             deflection: Vec::new(),
+            reference: Vec::new(),
+            moments: Vec::new(),
         }
     }
 
@@ -158,6 +195,9 @@ impl Adaptive {
         (force, torque): (&[Vector3<f64>], &[Vector3<f64>]),
         bond_energy: impl Fn(usize) -> f64 + Sync,
     ) {
+        if self.params.criterion == Criterion::LoadChange {
+            return self.assess_change(staples, p, (force, torque), bond_energy);
+        }
         let (ei, gj) = self.wire_stiffness;
         let arm = self.lengths.1;
         let flexible = &self.flexible;
@@ -186,6 +226,9 @@ impl Adaptive {
     /// The second half of a check: the switches the last [`Adaptive::assess`] calls for
     /// (bodies refrozen, spheres placed). Returns the switches made.
     pub fn switch(&mut self, staples: &Staples, p: &mut Particles) -> usize {
+        if self.params.criterion == Criterion::LoadChange {
+            return self.switch_on_change(staples, p);
+        }
         let d = self.lengths.0;
         let (up, down) = (self.params.flexible_above * d, self.params.rigid_below * d);
         let mut switches = 0;
@@ -197,165 +240,40 @@ impl Adaptive {
                 let quiet = load < down && stored < down;
                 self.quiet[k] = if quiet { self.quiet[k] + 1 } else { 0 };
                 if self.quiet[k] >= self.params.quiet_checks {
-                    self.kinetic_energy_dropped += self.bodies.refreeze(staples, p, k);
-                    self.flexible[k] = false;
-                    self.quiet[k] = 0;
-                    self.to_rigid += 1;
+                    self.freeze(staples, p, k);
                     switches += 1;
                 }
             } else if load > up {
-                // Its spheres are placed from its body (velocities, spins and orientations
-                // included: the stepper leaves those behind), and the bonds take over there.
-                self.bodies.place_staple(p, k, staples.spheres(k));
-                self.flexible[k] = true;
-                self.quiet[k] = 0;
-                self.to_flexible += 1;
+                self.release(staples, p, k);
                 switches += 1;
             }
         }
         switches
     }
-}
 
-/// The tip deflection (m) of a cantilever of length `arm` (m) and bending stiffness `ei`
-/// (N·m²) that holds elastic energy `energy` (J): U = 3·EI·δ²/(2·arm³). It puts a staple's
-/// stored bond energy on the scale of the load criterion.
-pub fn stored_deflection(energy: f64, ei: f64, arm: f64) -> f64 {
-    (2.0 * energy.max(0.0) * arm.powi(3) / (3.0 * ei)).sqrt()
-}
+    /// Turns flexible staple `k` rigid: its body refit to its spheres as they are, the kinetic
+    /// energy that drops counted.
+    fn freeze(&mut self, staples: &Staples, p: &mut Particles, k: usize) {
+        self.kinetic_energy_dropped += self.bodies.refreeze(staples, p, k);
+        self.flexible[k] = false;
+        self.quiet[k] = 0;
+        self.to_rigid += 1;
+    }
 
-/// The largest deflection (m) the loads `force`, `torque` (N, N·m) on a chain of spheres at
-/// `position` (m) with masses and spin inertias `mass` (kg, kg·m²), in wire order, would cause
-/// at any cut between consecutive spheres: the internal moment there, split into bending and
-/// torsion about the cut's axis, as the deflection `(M_b/EI + M_t/GJ)·arm²/2` of a cantilever
-/// of length `arm` (m). Each sphere's load is taken less its share of the chain's rigid
-/// acceleration (the centre's and the angular one about it; centripetal terms neglected, as
-/// in a quasi-static bed), so a chain in free motion carries no internal load.
-pub fn load_deflection(
-    position: &[Vector3<f64>],
-    (mass, spin_inertia): (&[f64], &[f64]),
-    (force, torque): (&[Vector3<f64>], &[Vector3<f64>]),
-    (ei, gj): (f64, f64),
-    arm: f64,
-) -> f64 {
-    let n = position.len();
-    if n < 2 {
-        return 0.0;
+    /// Turns rigid staple `k` flexible: its spheres are placed from its body (velocities,
+    /// spins and orientations included: the stepper leaves those behind), and the bonds take
+    /// over there.
+    fn release(&mut self, staples: &Staples, p: &mut Particles, k: usize) {
+        self.bodies.place_staple(p, k, staples.spheres(k));
+        self.flexible[k] = true;
+        self.quiet[k] = 0;
+        self.to_flexible += 1;
     }
-    let total: f64 = mass.iter().sum();
-    let centre = position
-        .iter()
-        .zip(mass)
-        .map(|(x, m)| x * *m)
-        .sum::<Vector3<f64>>()
-        / total;
-    let load: Vector3<f64> = force.iter().sum();
-    let mut moment = Vector3::zeros();
-    let mut tensor = Matrix3::zeros();
-    for i in 0..n {
-        let r = position[i] - centre;
-        moment += r.cross(&force[i]) + torque[i];
-        tensor += Matrix3::identity() * (mass[i] * r.norm_squared() + spin_inertia[i])
-            - (r * r.transpose()) * mass[i];
-    }
-    let acceleration = load / total;
-    let alpha = tensor
-        .try_inverse()
-        .map(|inv| inv * moment)
-        .unwrap_or_else(Vector3::zeros);
-    let (mut sum_f, mut sum_xf, mut sum_t) = (Vector3::zeros(), Vector3::zeros(), Vector3::zeros());
-    let mut worst = 0.0f64;
-    for j in 0..n - 1 {
-        let r = position[j] - centre;
-        let f = force[j] - mass[j] * (acceleration + alpha.cross(&r));
-        sum_f += f;
-        sum_xf += r.cross(&f);
-        sum_t += torque[j] - spin_inertia[j] * alpha;
-        // Moment about the cut, halfway to the next sphere, of everything before it.
-        let cut = 0.5 * (position[j] + position[j + 1]) - centre;
-        let m = sum_xf - cut.cross(&sum_f) + sum_t;
-        let axis = (position[j + 1] - position[j]).normalize();
-        let twist = m.dot(&axis);
-        let bend = (m - twist * axis).norm();
-        worst = worst.max((bend / ei + twist.abs() / gj) * 0.5 * arm * arm);
-    }
-    worst
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// A straight chain of `n` unit-spaced spheres along x, unit masses and spin inertias.
-    fn chain(n: usize) -> (Vec<Vector3<f64>>, Vec<f64>, Vec<f64>) {
-        let x = (0..n).map(|i| Vector3::new(i as f64, 0.0, 0.0)).collect();
-        (x, vec![1.0; n], vec![0.1; n])
-    }
-
-    #[test]
-    fn a_chain_in_free_motion_carries_no_internal_load() {
-        // Gravity alone (every sphere's weight) and a torque that spins the chain up: the
-        // loads are the rigid acceleration's, so no cut passes any moment.
-        let (x, m, i_s) = chain(9);
-        let g = Vector3::new(0.0, -3.0, -9.81);
-        let f: Vec<_> = m.iter().map(|m| g * *m).collect();
-        let t = vec![Vector3::zeros(); 9];
-        let d = load_deflection(&x, (&m, &i_s), (&f, &t), (1.0, 1.0), 1.0);
-        assert!(d < 1e-12, "{d:e}");
-        // Loads that spin it up about its centre as a whole (each sphere's share of one
-        // angular acceleration): no cut passes a moment either.
-        let alpha = Vector3::new(0.0, 0.0, 2.0);
-        let c = Vector3::new(4.0, 0.0, 0.0);
-        let f: Vec<_> = x
-            .iter()
-            .zip(&m)
-            .map(|(x, m)| alpha.cross(&(x - c)) * *m)
-            .collect();
-        let t: Vec<_> = i_s.iter().map(|i| alpha * *i).collect();
-        let d = load_deflection(&x, (&m, &i_s), (&f, &t), (1.0, 1.0), 1.0);
-        assert!(d < 1e-12, "{d:e}");
-    }
-
-    #[test]
-    fn three_point_bending_gives_the_beam_moment_at_the_middle() {
-        // Forces F/2 up at both ends and F down in the middle of a chain of length L = 8: the
-        // largest moment is F·L/4, at the cuts beside the middle sphere (half a spacing off:
-        // F/2·(L/2 − 1/2)); bending only, so the deflection is M/EI·arm²/2.
-        let (x, m, i_s) = chain(9);
-        let big_f = 2.0e-3;
-        let mut f = vec![Vector3::zeros(); 9];
-        f[0].y = 0.5 * big_f;
-        f[8].y = 0.5 * big_f;
-        f[4].y = -big_f;
-        let t = vec![Vector3::zeros(); 9];
-        let (ei, gj, arm) = (3.0e-4, 2.0e-4, 0.5);
-        let d = load_deflection(&x, (&m, &i_s), (&f, &t), (ei, gj), arm);
-        let moment = 0.5 * big_f * 3.5;
-        let expected = moment / ei * 0.5 * arm * arm;
-        assert!((d - expected).abs() < 1e-12 * expected, "{d} vs {expected}");
-    }
-
-    #[test]
-    fn a_twisting_couple_is_torsion_against_gj() {
-        // Torques ±τ about the chain's axis at its ends: every cut carries the twist τ.
-        let (x, m, i_s) = chain(5);
-        let f = vec![Vector3::zeros(); 5];
-        let mut t = vec![Vector3::zeros(); 5];
-        t[0].x = 1e-3;
-        t[4].x = -1e-3;
-        let (ei, gj, arm) = (5.0, 2.0, 1.0);
-        let d = load_deflection(&x, (&m, &i_s), (&f, &t), (ei, gj), arm);
-        assert!((d - 1e-3 / gj * 0.5).abs() < 1e-15, "{d}");
-    }
-
-    #[test]
-    fn stored_energy_maps_back_to_the_cantilever_deflection() {
-        // A cantilever of stiffness 3EI/L³ bent by δ holds 3EI·δ²/(2L³).
-        let (ei, arm, delta): (f64, f64, f64) = (3.9e-7, 5.78e-3, 2.0e-5);
-        let energy = 3.0 * ei * delta * delta / (2.0 * arm.powi(3));
-        assert!((stored_deflection(energy, ei, arm) - delta).abs() < 1e-15);
-        assert_eq!(stored_deflection(-1e-30, ei, arm), 0.0);
-    }
 
     #[test]
     fn the_thresholds_are_checked() {
