@@ -4,7 +4,6 @@
 
 use crate::common::*;
 use crate::midway::{modified, run_until};
-use std::time::Duration;
 
 const CHAIN: &str = "theta090.0_seed1";
 
@@ -37,29 +36,31 @@ fn an_unconfined_vibration_killed_inside_resumes_bit_identically() {
     }
     assert!(!chain.join("unconfined_checkpoint.h5").exists());
 
-    let b = temp_dir("unconfined-b");
-    let ck = b.join(CHAIN).join("unconfined_checkpoint.h5");
-    let mut child =
-        run_until(&pipeline, &b, &ck, None).expect("the run reaches the unconfined stage");
-    std::thread::sleep(Duration::from_secs_f64(0.05));
-    let killed = child.try_wait().unwrap().is_none();
-    if killed {
-        child.kill().unwrap();
-    }
-    child.wait().unwrap();
-    println!(
-        "killed inside the unconfined vibration: {killed}; checkpoint {:?}",
-        modified(&ck)
-    );
+    // Killed as its first checkpoint appears. The tiny stage may end in the instant between
+    // (a checkpoint every cycle of four), so the kill is tried again, in a fresh folder, until
+    // it lands inside.
+    let b = (0..5)
+        .find_map(|attempt| {
+            let b = temp_dir(&format!("unconfined-b{attempt}"));
+            let ck = b.join(CHAIN).join("unconfined_checkpoint.h5");
+            let mut child = run_until(&pipeline, &b, &ck, None)?;
+            let _ = child.kill();
+            child.wait().unwrap();
+            let done = b.join(CHAIN).join("unconfined_K000004.h5").exists();
+            println!(
+                "try {attempt}: checkpoint {:?}, the stage's last state written: {done}",
+                modified(&ck)
+            );
+            (ck.exists() && !done).then_some(b)
+        })
+        .expect("in 5 tries, a kill inside the unconfined vibration");
     let again = run_states(&pipeline, &b);
     let stdout = String::from_utf8_lossy(&again.stdout);
     assert!(again.status.success(), "{stdout}");
-    if killed {
-        assert!(
-            stdout.contains("unconfined vibration: from unconfined cycle"),
-            "{stdout}"
-        );
-    }
+    assert!(
+        stdout.contains("unconfined vibration: from unconfined cycle"),
+        "{stdout}"
+    );
     assert!(assert_same_files(&a, &b, "") >= 6);
     let report = validate_schema(&a);
     assert!(report.contains(" 0 failed"), "{report}");
