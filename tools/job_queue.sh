@@ -13,6 +13,13 @@
 # gets the main run's beds linked in (tools/link_beds.sh, from the folder beside OUT named
 # reproduce: the pluviations, and the vibration states the pull checks start from).
 #
+# A job `CHAIN/vibration@N` runs that chain's vibration only until its state after N cycles is
+# stored, then stops it with SIGTERM (checkpointed; the plain job later goes on from there):
+# on a machine that does not keep its disk, a session vibrates only as far as its pulls need.
+# Jobs whose measurement the reproduction's digests hold are left out unless a job still to run
+# needs their states (`tangle run --digests`; JOB_QUEUE_DIGESTS, default
+# docs/reproduction/digests, a folder that is not there: none).
+#
 # A job that fails goes to the back of the queue, at most 3 tries (counted in QUEUE.tries),
 # after a pause of JOB_QUEUE_RETRY_S seconds (60). A job that is not ready (exit 4: its input
 # is still being computed, or another lane holds it) goes back second in line, no try
@@ -30,6 +37,7 @@
 #   nohup tools/job_queue.sh ../runs/queue.txt ../runs/lane1.log &
 #   nohup tools/job_queue.sh ../runs/queue.txt ../runs/lane2.log &
 set -u
+JOB_QUEUE_DIGESTS=${JOB_QUEUE_DIGESTS-docs/reproduction/digests}
 [ $# -ge 2 ] || { echo "usage: $0 QUEUE LOG [AFTER_PID]" >&2; exit 2; }
 queue=$(realpath "$1")
 log=$(realpath -m "$2")
@@ -70,8 +78,27 @@ while true; do
       bash tools/link_beds.sh "$(dirname "$out")/reproduce" "$out" 'theta*' >> "$log" 2>&1 ;;
   esac
   echo "== $(date -u +%FT%TZ) $line" >> "$log"
-  RAYON_NUM_THREADS=1 nice -n 19 "$bin" run "$pipe" --out "$out" --only "$job" >> "$log" 2>&1
-  rc=$?
+  digests=()
+  [ -d "$JOB_QUEUE_DIGESTS" ] && digests=(--digests "$JOB_QUEUE_DIGESTS")
+  case "$job" in
+    */vibration@*)
+      # Only as far as N: stopped (checkpointed) once its state after N cycles is stored.
+      n=${job##*@}; job=${job%@*}
+      stored="$out/${job%/*}/$(printf 'vibration_N%06d.h5' "$n")"
+      RAYON_NUM_THREADS=1 nice -n 19 "$bin" run "$pipe" --out "$out" "${digests[@]}" --only "$job" >> "$log" 2>&1 &
+      jp=$!
+      while kill -0 $jp 2>/dev/null && [ ! -e "$stored" ]; do sleep 2; done
+      [ -e "$stored" ] && kill -TERM $jp 2>/dev/null
+      wait $jp
+      rc=$?
+      # Stopped here at N is done as far as asked (a job not ready, exit 4, stays so).
+      [ -e "$stored" ] && rc=0
+      ;;
+    *)
+      RAYON_NUM_THREADS=1 nice -n 19 "$bin" run "$pipe" --out "$out" "${digests[@]}" --only "$job" >> "$log" 2>&1
+      rc=$?
+      ;;
+  esac
   echo "== $(date -u +%FT%TZ) $line rc=$rc" >> "$log"
   if [ $rc -eq 3 ]; then
     locked "{ echo '$line'; cat '$queue'; } > '$queue.tmp' && mv '$queue.tmp' '$queue'; rm -f '$running/$$'"

@@ -4,14 +4,16 @@
 #
 #   tools/reproduce_queue.sh [RUNS] > RUNS/queue.txt        (RUNS default ../runs)
 #
-# First the beds, seed by seed their vibrations and pulls at N = 0 of both angles (claim 1,
+# First the beds, seed by seed their vibrations to N = 100 and pulls at N = 0 of both angles (claim 1,
 # and the seed noise every check is judged by), each pull beside its checks: the same bed
 # pulled at double speed (the quasi-static check, θ = 90°) and with adaptive staples
 # (pipelines/reproduce_adaptive.toml: if that holds, the rest may pull cheaper); then the same
 # at N = 100; the same beds vibrated with flexible staples to N = 100 and pulled to u/L = 0.4
-# (issue 22's check of the rigid vibration); the unconfined vibrations; the half-speed pulls
+# (issue 22's check of the rigid vibration); the vibrations to their end, the unconfined
+# vibrations; the half-speed pulls
 # (the costliest check: 2x a default pull's time); then the main grid's other pulls from the
-# largest N down. Jobs done already return at once when their turn comes, and a job whose
+# largest N down. Jobs done already, or measured in the committed digests and needed by no
+# job still to run, return at once when their turn comes, and a job whose
 # input is not stored yet comes round again (exit 4); the finite-size runs are left to
 # `make reproduce`.
 set -u
@@ -25,8 +27,9 @@ for s in 1 2 3; do
   for t in 090.0 020.0; do echo "$M theta${t}_seed$s/pluviation"; done
 done
 for s in 1 2 3; do
-  # A pull needs its vibration's N = 0 state, written as that vibration starts.
-  for t in 090.0 020.0; do echo "$M theta${t}_seed$s/vibration"; done
+  # The N = 0 and 100 pulls need the vibration only that far (half a minute a chain): the
+  # rest of it comes before the pulls from larger N.
+  for t in 090.0 020.0; do echo "$M theta${t}_seed$s/vibration@100"; done
   for t in 090.0 020.0; do echo "$M theta${t}_seed$s/pull_N0"; done
   echo "$A theta090.0_seed$s/pull_N0"
   echo "$D theta090.0_seed$s/pull_N0"
@@ -44,6 +47,9 @@ for s in 1 2 3; do
     echo "$V theta${t}_seed$s/vibration"
     for n in 10 100; do echo "$V theta${t}_seed$s/pull_N$n"; done
   done
+done
+for s in 1 2 3; do
+  for t in 090.0 020.0; do echo "$M theta${t}_seed$s/vibration"; done
 done
 for s in 1 2 3; do echo "$M theta090.0_seed$s/unconfined"; done
 for s in 1 2 3; do

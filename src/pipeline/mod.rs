@@ -11,6 +11,7 @@ pub mod files;
 pub mod job;
 pub mod lock;
 pub mod measured;
+pub mod only;
 pub mod progress;
 pub mod runner;
 pub mod slurm;
@@ -18,5 +19,6 @@ pub mod spec;
 pub mod unconfined;
 pub mod unconfined_spec;
 
+pub use only::run_only_measured;
 pub use runner::{EXIT_NOT_READY, RunError, job_ids, run, run_measured, run_only, status};
 pub use spec::{PipelineError, PipelineSpec};

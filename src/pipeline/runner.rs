@@ -288,7 +288,16 @@ fn interrupted_message(out: &Path) -> String {
 /// Runs the one job `id` (see [`job_ids`]) if its inputs are complete: what a SLURM array task
 /// does. Returns 1, or 0 if its output is already valid.
 pub fn run_only(spec: &PipelineSpec, out: &Path, id: &str) -> Result<usize, RunError> {
-    let graph = JobGraph::new(spec, out);
+    run_only_in(JobGraph::new(spec, out), spec, out, id)
+}
+
+/// [`run_only`] on `graph` (the whole pipeline's, or one less the jobs measured elsewhere).
+pub(super) fn run_only_in(
+    graph: JobGraph,
+    spec: &PipelineSpec,
+    out: &Path,
+    id: &str,
+) -> Result<usize, RunError> {
     let Some(j) = graph.find(id) else {
         let n = graph.jobs.len();
         return Err(RunError::BadInput(format!(

@@ -172,3 +172,22 @@ fn a_job_that_is_not_ready_keeps_its_place_and_counts_no_try() {
     );
     assert_eq!(f.left(), "");
 }
+
+#[test]
+fn a_vibration_asked_for_up_to_n_is_stopped_once_that_state_is_stored_and_counts_as_done() {
+    // The stand-in's vibration stores N = 10 after a moment, then would run on for a minute
+    // (exit 3 on SIGTERM, as tangle); `$4` is the job's run folder.
+    let f = Fixture::new(
+        "queue-upto",
+        "case \"$job\" in */vibration) mkdir -p \"$4/c\"; sleep 0.5; \
+         touch \"$4/c/vibration_N000010.h5\"; trap 'kill $s; exit 3' TERM; \
+         sleep 60 & s=$!; wait;; esac",
+    );
+    f.write(&["c/vibration@10", "c/pull_N10"]);
+    let t0 = std::time::Instant::now();
+    assert_eq!(f.lane(), 0, "{}", std::fs::read_to_string(&f.log).unwrap());
+    assert!(t0.elapsed().as_secs() < 30, "the vibration was not stopped");
+    assert_eq!(f.ran(), lines(&["c/vibration", "c/pull_N10"]));
+    assert_eq!(f.left(), "");
+    assert!(!f.dir.join("queue.txt.tries").exists(), "no try counted");
+}

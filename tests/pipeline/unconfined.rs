@@ -159,6 +159,43 @@ fn an_unconfined_vibration_killed_inside_resumes_bit_identically() {
     );
     assert!(!chain.join("pluviation.h5").exists());
 
+    // With the pull from N = 3 gone from the digests, that pull still needs the pluviation
+    // and the vibration to N = 3: each runs when asked for alone, though the digests hold it.
+    let mut d: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&digest).unwrap()).unwrap();
+    let pulls = d["data"]["pulls"].as_array_mut().unwrap();
+    pulls.retain(|p| p["data"]["cycles"] != 3);
+    assert_eq!(pulls.len(), 1, "the pull from N = 0 is left");
+    std::fs::write(&digest, d.to_string()).unwrap();
+    let digests = a.join("report/reproduction/digests");
+    let only = |job: &str| {
+        let o = tangle()
+            .args(["run"])
+            .arg(&pipeline)
+            .arg("--out")
+            .arg(&a)
+            .args(["--only", &format!("{CHAIN}/{job}")])
+            .arg("--digests")
+            .arg(&digests)
+            .output()
+            .unwrap();
+        let stdout = String::from_utf8_lossy(&o.stdout).into_owned();
+        assert!(o.status.success(), "{job}: {stdout}");
+        stdout
+    };
+    assert!(only("pull_N0").contains("measured already in the digests"));
+    only("pluviation");
+    assert!(
+        chain.join("pluviation.h5").is_file(),
+        "a needed pluviation runs"
+    );
+    only("vibration");
+    assert!(chain.join("vibration_N000003.h5").is_file());
+    only("pull_N3");
+    assert!(chain.join("pull_N000003.h5").is_file());
+    assert!(only("unconfined").contains("measured already in the digests"));
+    assert!(!chain.join("unconfined_K000000.h5").exists());
+
     // A pipeline that does not exist is bad input.
     let bad = tangle()
         .arg("reproduce")

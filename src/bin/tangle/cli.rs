@@ -32,7 +32,8 @@ pub enum Command {
         /// Leave out the jobs that the reproduction digests under DIR (e.g.
         /// docs/reproduction/digests, written by `tangle reproduce`) have measured, unless a job
         /// that runs needs their states: a grid of days goes on from another machine. With
-        /// `--only`, a job the digests hold is not run again.
+        /// `--only`, the same: a job the digests hold runs only if a job still to run needs its
+        /// states, and a vibration only as far as the largest N still needed.
         #[arg(long, value_name = "DIR")]
         digests: Option<PathBuf>,
     },

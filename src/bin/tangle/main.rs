@@ -204,14 +204,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 None => Default::default(),
             };
             if let Some(id) = only {
-                if measured.contains(&id) {
-                    println!(
-                        "{id}: measured already in the digests under {}; nothing to do",
-                        digests.as_deref().unwrap_or(Path::new("")).display()
-                    );
-                    return Ok(());
-                }
-                return match tangle::pipeline::run_only(&spec, &out, &id) {
+                return match tangle::pipeline::run_only_measured(&spec, &out, &id, &measured) {
                     Ok(n) => {
                         if n > 0 {
                             println!("done: {id} in {:.1} s", t.elapsed().as_secs_f64());
