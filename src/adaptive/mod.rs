@@ -21,8 +21,10 @@
 //! estimate serves both models: with the multi-rate step the world's sphere loads are the
 //! contacts', gravity's and the walls', never the bonds' (those are internal to the staple
 //! either way). It counts the whole load, the bed's own weight included: in a deep bed that
-//! alone passes half a wire diameter for most staples (`make bench-pull`), which is what a
-//! criterion on the change of load since freezing would avoid.
+//! alone passes half a wire diameter for most staples (`make bench-pull`). The `load_change`
+//! criterion ([`Criterion::LoadChange`], `load_change.rs`) counts only the change since the
+//! staple was frozen; measured at 1,000 staples it saves more (3.3× against 2.4×) but starts
+//! the pull too stiff at the same threshold, so `load` stays the default (`docs/accuracy.md`).
 //!
 //! Switching is the exact switch of [`crate::rigid`]: going flexible keeps every sphere's state
 //! as its body placed it and the bonds resume from the deformation they had; going rigid
