@@ -141,32 +141,6 @@ fn an_unconfined_vibration_killed_inside_resumes_bit_identically() {
     assert!(stdout.contains("nothing to do"), "{stdout}");
     assert!(!chain.join("pluviation.h5").exists());
     // Nor has one job of it asked for alone (a lane of a hand-run grid, a SLURM task).
-    let only = tangle()
-        .args(["run"])
-        .arg(&pipeline)
-        .arg("--out")
-        .arg(&a)
-        .args(["--only", &format!("{CHAIN}/pull_N0")])
-        .arg("--digests")
-        .arg(a.join("report/reproduction/digests"))
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&only.stdout);
-    assert!(only.status.success(), "{stdout}");
-    assert!(
-        stdout.contains("measured already in the digests"),
-        "{stdout}"
-    );
-    assert!(!chain.join("pluviation.h5").exists());
-
-    // With the pull from N = 3 gone from the digests, that pull still needs the pluviation
-    // and the vibration to N = 3: each runs when asked for alone, though the digests hold it.
-    let mut d: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&digest).unwrap()).unwrap();
-    let pulls = d["data"]["pulls"].as_array_mut().unwrap();
-    pulls.retain(|p| p["data"]["cycles"] != 3);
-    assert_eq!(pulls.len(), 1, "the pull from N = 0 is left");
-    std::fs::write(&digest, d.to_string()).unwrap();
     let digests = a.join("report/reproduction/digests");
     let only = |job: &str| {
         let o = tangle()
@@ -184,6 +158,16 @@ fn an_unconfined_vibration_killed_inside_resumes_bit_identically() {
         stdout
     };
     assert!(only("pull_N0").contains("measured already in the digests"));
+    assert!(!chain.join("pluviation.h5").exists());
+
+    // With the pull from N = 3 gone from the digests, that pull still needs the pluviation
+    // and the vibration to N = 3: each runs when asked for alone, though the digests hold it.
+    let mut d: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&digest).unwrap()).unwrap();
+    let pulls = d["data"]["pulls"].as_array_mut().unwrap();
+    pulls.retain(|p| p["data"]["cycles"] != 3);
+    assert_eq!(pulls.len(), 1, "the pull from N = 0 is left");
+    std::fs::write(&digest, d.to_string()).unwrap();
     only("pluviation");
     assert!(
         chain.join("pluviation.h5").is_file(),
