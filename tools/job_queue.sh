@@ -16,6 +16,9 @@
 # A job `CHAIN/vibration@N` runs that chain's vibration only until its state after N cycles is
 # stored, then stops it with SIGTERM (checkpointed; the plain job later goes on from there):
 # on a machine that does not keep its disk, a session vibrates only as far as its pulls need.
+# A job `CHAIN/pull_NX@rest` runs that pull only until its u/L = 0 snapshot (the bed at rest,
+# rods in, side walls off) is stored (2-4 min at 100 staples): ⟨T⟩ at rest after N cycles
+# without the pull.
 # Jobs whose measurement the reproduction's digests hold are left out unless a job still to run
 # needs their states (`tangle run --digests`; JOB_QUEUE_DIGESTS, default
 # docs/reproduction/digests, a folder that is not there: none).
@@ -81,17 +84,21 @@ while true; do
   digests=()
   [ -d "$JOB_QUEUE_DIGESTS" ] && digests=(--digests "$JOB_QUEUE_DIGESTS")
   case "$job" in
-    */vibration@*)
-      # Only as far as N: stopped (checkpointed) once its state after N cycles is stored.
-      n=${job##*@}; job=${job%@*}
-      stored="$out/${job%/*}/$(printf 'vibration_N%06d.h5' "$n")"
+    */vibration@*|*/pull_N*@rest)
+      # Only as far as asked: stopped (checkpointed) once the state asked for is stored.
+      upto=${job##*@}; job=${job%@*}
+      if [ "$upto" = rest ]; then
+        stored="$out/${job%/*}/$(printf 'pull_N%06d_u0.000.h5' "${job##*/pull_N}")"
+      else
+        stored="$out/${job%/*}/$(printf 'vibration_N%06d.h5' "$upto")"
+      fi
       RAYON_NUM_THREADS=1 nice -n 19 "$bin" run "$pipe" --out "$out" "${digests[@]}" --only "$job" >> "$log" 2>&1 &
       jp=$!
       while kill -0 $jp 2>/dev/null && [ ! -e "$stored" ]; do sleep 2; done
       [ -e "$stored" ] && kill -TERM $jp 2>/dev/null
       wait $jp
       rc=$?
-      # Stopped here at N is done as far as asked (a job not ready, exit 4, stays so).
+      # Stopped there is done as far as asked (a job not ready, exit 4, stays so).
       [ -e "$stored" ] && rc=0
       ;;
     *)

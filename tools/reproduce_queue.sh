@@ -9,8 +9,9 @@
 # pulled at double speed (the quasi-static check, θ = 90°) and with adaptive staples
 # (pipelines/reproduce_adaptive.toml: if that holds, the rest may pull cheaper); then the same
 # at N = 100; the same beds vibrated with flexible staples to N = 100 and pulled to u/L = 0.4
-# (issue 22's check of the rigid vibration); the vibrations to their end, the unconfined
-# vibrations; the half-speed pulls
+# (issue 22's check of the rigid vibration); the vibrations to their end, each vibrated bed
+# at rest (a pull's first minute, to its u/L = 0 snapshot: ⟨T⟩ against N, claims 4 and 5,
+# before the pulls), the unconfined vibrations; the half-speed pulls
 # (the costliest check: 2x a default pull's time); then the main grid's other pulls from the
 # largest N down. Jobs done already, or measured in the committed digests and needed by no
 # job still to run, return at once when their turn comes, and a job whose
@@ -50,6 +51,11 @@ for s in 1 2 3; do
 done
 for s in 1 2 3; do
   for t in 090.0 020.0; do echo "$M theta${t}_seed$s/vibration"; done
+done
+for n in 10 100 300 1000 5000; do
+  for s in 1 2 3; do
+    for t in 020.0 090.0; do echo "$M theta${t}_seed$s/pull_N$n@rest"; done
+  done
 done
 for s in 1 2 3; do echo "$M theta090.0_seed$s/unconfined"; done
 for s in 1 2 3; do

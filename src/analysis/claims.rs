@@ -82,9 +82,22 @@ pub(super) fn ln_f(run: &RunData, theta: f64, n: u64) -> Vec<f64> {
 /// Per-seed ⟨T⟩ at rest (the pull's u/L = 0 snapshot) of angle θ after N cycles, net `k`
 /// (0: half-U, 1: per-leg), by seed.
 pub(super) fn t_rest(run: &RunData, theta: f64, n: u64, k: usize) -> Vec<(u64, f64)> {
-    run.pulls_at(theta, n)
+    let mut v: Vec<(u64, f64)> = run
+        .rests
         .iter()
-        .filter_map(|p| p.t_at(0.0).map(|t| (p.seed, t[k])))
+        .filter(|r| r.theta == theta && r.cycles == n)
+        .map(|r| (r.seed, r.t[k]))
+        .collect();
+    v.sort_by_key(|r| r.0);
+    v
+}
+
+/// The N with ⟨T⟩ at rest of both angles (finished pulls or not), ascending.
+pub(super) fn rest_cycles(run: &RunData) -> Vec<u64> {
+    let a = run.rest_cycles_of(20.0);
+    run.rest_cycles_of(90.0)
+        .into_iter()
+        .filter(|n| a.contains(n))
         .collect()
 }
 
@@ -377,8 +390,8 @@ fn steepest(ns: &[u64], t: &[(f64, f64)]) -> Option<(u64, u64)> {
 pub fn entanglement_vs_cycles(run: &RunData) -> Claim {
     const TITLE: &str = "⟨T⟩ rises with N, fastest for N ~ 100–1,000; θ = 20° below θ = 90°";
     const PAPER: &str = "Fig. 10c: the average entanglement ⟨T⟩ increases with the applied cycles, the system being most sensitive in the N = 100 to 1,000 range; θ = 20° bundles are consistently below θ = 90°.";
-    let ns = common_cycles(run);
-    if angles(run).is_none() || ns.len() < 3 || ns[0] != 0 || t_rest(run, 90.0, 0, 0).is_empty() {
+    let ns = rest_cycles(run);
+    if ns.len() < 3 || ns[0] != 0 {
         return pending(
             4,
             TITLE,
@@ -438,7 +451,8 @@ pub fn entanglement_vs_cycles(run: &RunData) -> Claim {
 pub fn entanglement_growth(run: &RunData) -> Claim {
     const TITLE: &str = "Growth of ⟨T⟩ from N = 0 to the largest N: ×6 (20°), ×2.6 (90°)";
     const PAPER: &str = "Applying N = 5,000 cycles increases the average entanglement by a factor of 6 for θ = 20° bundles and ~2.6 for θ = 90° bundles.";
-    let Some(last) = vibrated_end(run) else {
+    let ns = rest_cycles(run);
+    let Some(&last) = ns.last().filter(|&&l| ns[0] == 0 && l > 0) else {
         return pending(
             5,
             TITLE,

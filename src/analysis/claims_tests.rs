@@ -59,6 +59,7 @@ fn run(strength: impl Fn(f64, u64) -> f64, t: impl Fn(f64, u64) -> f64) -> RunDa
             }
         }
     }
+    r.rests = super::reproduction_rest::with_pull_rests(Vec::new(), &r.pulls);
     r
 }
 
@@ -98,6 +99,22 @@ fn paper_shaped_data_is_judged_reproduced() {
     assert_eq!(c4.verdict, Verdict::Reproduced, "{}", c4.reason);
     // Growth ×2.5 (20°) against ×3.2 (90°): θ = 20° is not the more sensitive here.
     assert_eq!(claims::entanglement_growth(&r).verdict, Verdict::Not);
+}
+
+#[test]
+fn entanglement_at_rest_is_judged_without_the_vibrated_pulls() {
+    // Only the N = 0 pulls finished; the vibrated beds' rest snapshots are all there is of them.
+    let mut r = paper_like();
+    r.pulls.retain(|p| p.cycles == 0);
+    assert_eq!(claims::strength_at_rest(&r).verdict, Verdict::Reproduced);
+    assert_eq!(claims::crossover(&r).verdict, Verdict::Pending);
+    let c4 = claims::entanglement_vs_cycles(&r);
+    assert_eq!(c4.verdict, Verdict::Reproduced, "{}", c4.reason);
+    assert_eq!(claims::entanglement_growth(&r).verdict, Verdict::Not);
+    // Without the rests of one angle beyond N = 0, neither is judged.
+    r.rests.retain(|x| x.theta == 90.0 || x.cycles == 0);
+    assert_eq!(claims::entanglement_vs_cycles(&r).verdict, Verdict::Pending);
+    assert_eq!(claims::entanglement_growth(&r).verdict, Verdict::Pending);
 }
 
 #[test]

@@ -25,6 +25,7 @@ pub mod reproduction_digest;
 pub mod reproduction_figures;
 pub mod reproduction_progress;
 pub mod reproduction_report;
+pub mod reproduction_rest;
 mod summary;
 mod tables;
 pub mod tracking;

@@ -8,6 +8,7 @@ use super::force_chains::chain_members;
 use super::neck::neck_of_world;
 use super::options::AnalysisOptions;
 use super::report::{CHAIN_FRACTION, log_moments, mean_t_both, peak_rule, series};
+pub use super::reproduction_rest::RestData;
 use super::tables::files;
 use super::tracking::EntanglementTrack;
 use crate::checkpoint::{StateFile, read_state};
@@ -199,6 +200,8 @@ pub struct RunData {
     pub unconfined: Vec<UnconfinedData>,
     /// Pluviated beds.
     pub beds: Vec<BedData>,
+    /// ⟨T⟩ at rest after N cycles, per chain and N.
+    pub rests: Vec<RestData>,
     /// Wall seconds of the finished and interrupted jobs, from the chains' `clock.csv`.
     pub wall_s: f64,
     /// Pull speed of each rod set, m/s (of the first finished pull; 0 if none).
@@ -228,15 +231,12 @@ impl RunData {
 
     /// The distinct N of the finished pulls of angle `theta`, ascending.
     pub fn cycles_of(&self, theta: f64) -> Vec<u64> {
-        let mut v: Vec<u64> = self
-            .pulls
-            .iter()
-            .filter(|p| p.theta == theta)
-            .map(|p| p.cycles)
-            .collect();
-        v.sort_unstable();
-        v.dedup();
-        v
+        distinct(self.pulls.iter().map(|p| (p.theta, p.cycles)), theta)
+    }
+
+    /// The distinct N with ⟨T⟩ at rest of angle `theta` (finished pulls or not), ascending.
+    pub fn rest_cycles_of(&self, theta: f64) -> Vec<u64> {
+        distinct(self.rests.iter().map(|r| (r.theta, r.cycles)), theta)
     }
 
     /// The distinct angles with finished pulls, ascending.
@@ -246,6 +246,14 @@ impl RunData {
         v.dedup();
         v
     }
+}
+
+/// The distinct N of the (θ, N) of angle `theta`, ascending.
+fn distinct(items: impl Iterator<Item = (f64, u64)>, theta: f64) -> Vec<u64> {
+    let mut v: Vec<u64> = items.filter(|x| x.0 == theta).map(|x| x.1).collect();
+    v.sort_unstable();
+    v.dedup();
+    v
 }
 
 fn track_of(s: &StateFile, group: &str, progress: &str) -> EntanglementTrack {
@@ -387,6 +395,10 @@ pub struct ChainData {
     pub pulls: Vec<Measured<PullData>>,
     /// The unconfined vibration.
     pub unconfined: Option<Measured<UnconfinedData>>,
+    /// ⟨T⟩ at rest per N (pull snapshots at u/L = 0, finished pulls or not; empty in digests
+    /// before them).
+    #[serde(default)]
+    pub rests: Vec<Measured<RestData>>,
 }
 
 /// Wall seconds of each job of a chain, by stage name, summed over the attempts in its
@@ -457,6 +469,7 @@ pub fn measure_chain(
             });
         }
     }
+    data.rests = super::reproduction_rest::measure_rests(chain, &o, stale)?;
     let hash = chain.vibration_hash();
     let vib = current(files(dir, "vibration_N"), &hash, stale);
     if let Some(last) = vib.last() {
@@ -527,7 +540,10 @@ impl RunData {
                 run.unconfined.push(u.data.clone());
                 run.wall_s += u.wall_s;
             }
+            run.rests.extend(c.rests.iter().map(|r| r.data));
         }
+        run.rests =
+            super::reproduction_rest::with_pull_rests(std::mem::take(&mut run.rests), &run.pulls);
         run.pull_speed = run.pulls.first().map_or(0.0, |p| p.speed);
         run
     }

@@ -9,7 +9,7 @@
 //! on disk win over a digest (the analysis is rerun on them); a digest item whose hash is not
 //! the job's under the pipeline as it is now, or that an older analysis wrote, is dropped.
 
-use super::reproduction::{ChainData, Measured, RunData, measure_chain};
+use super::reproduction::{ChainData, Measured, RestData, RunData, measure_chain};
 use crate::pipeline::job::Chain;
 use crate::pipeline::spec::PipelineSpec;
 use serde::{Deserialize, Serialize};
@@ -207,6 +207,20 @@ fn merge(
         let what = format!("{name}/pull_N{n}");
         pulls.extend(pick(s, d, &chain.pull_hash(), &what, tally, stale));
     }
+    let mut rests = Vec::new();
+    let (mut from_digest, mut from_states) = (digest.rests, states.rests);
+    for &n in &chain.cycles {
+        let take = |v: &mut Vec<Measured<RestData>>| {
+            v.iter()
+                .position(|r| r.data.cycles == n)
+                .map(|k| v.remove(k))
+        };
+        let (s, d) = (take(&mut from_states), take(&mut from_digest));
+        let what = format!("{name}/pull_N{n} at rest");
+        // Not counted: the tally is of jobs, and a rest is the first minutes of a pull.
+        let uncounted = &mut Tally::default();
+        rests.extend(pick(s, d, &chain.pull_hash(), &what, uncounted, stale));
+    }
     ChainData {
         chain: name.clone(),
         bed: pick(
@@ -236,6 +250,7 @@ fn merge(
             tally,
             stale,
         ),
+        rests,
     }
 }
 
@@ -258,7 +273,8 @@ pub fn gather(src: &Source, digests: &Path) -> anyhow::Result<Gathered> {
         let any = merged.bed.is_some()
             || merged.vibration.is_some()
             || merged.unconfined.is_some()
-            || !merged.pulls.is_empty();
+            || !merged.pulls.is_empty()
+            || !merged.rests.is_empty();
         if any {
             save(&path, chain, &merged)?;
         }
@@ -357,6 +373,18 @@ mod tests {
         }
     }
 
+    fn rest(c: &Chain, n: u64, t: f64) -> Measured<RestData> {
+        Measured {
+            hash: c.pull_hash(),
+            wall_s: 0.0,
+            data: RestData {
+                cycles: n,
+                t: [t, t],
+                ..RestData::default()
+            },
+        }
+    }
+
     #[test]
     fn states_win_digests_fill_in_and_other_configurations_are_dropped() {
         let c = chain();
@@ -373,6 +401,7 @@ mod tests {
             bed: item(&c.pluviation_hash(), 0.0, bed(0.2)),
             vibration: item(&c.vibration_hash(), 9.0, vib(vec![0])),
             pulls: vec![pull(&c, first, 2.0)],
+            rests: vec![rest(&c, first, 2.0)],
             ..ChainData::default()
         };
         let digest = ChainData {
@@ -380,6 +409,7 @@ mod tests {
             vibration: item(&c.vibration_hash(), 8.0, vib(vec![0, last])),
             pulls: vec![pull(&c, first, 1.0), pull(&c, last, 3.0)],
             unconfined: item("another configuration", 1.0, Default::default()),
+            rests: vec![rest(&c, first, 1.0), rest(&c, last, 3.0)],
             ..ChainData::default()
         };
         let (mut tally, mut stale) = (Tally::default(), Vec::new());
@@ -397,6 +427,12 @@ mod tests {
         );
         let forces: Vec<f64> = m.pulls.iter().map(|p| p.data.max_force).collect();
         assert_eq!(forces, vec![2.0, 3.0]);
+        let rests: Vec<f64> = m.rests.iter().map(|r| r.data.t[0]).collect();
+        assert_eq!(
+            rests,
+            vec![2.0, 3.0],
+            "rests as pulls: states win, digests fill in"
+        );
         assert!(m.unconfined.is_none());
         assert_eq!(stale.len(), 1, "{stale:?}");
         assert_eq!((tally.states, tally.digests), (2, 2));

@@ -18,26 +18,39 @@ fn color(theta: f64) -> Option<usize> {
     }
 }
 
-/// Mean over seeds, and 95 % half-width, of `f` per N of angle θ: points for a figure.
-fn per_n(
-    run: &RunData,
-    theta: f64,
-    f: impl Fn(&super::reproduction::PullData) -> f64,
-) -> (Vec<(f64, f64)>, Vec<f64>) {
-    run.cycles_of(theta)
-        .into_iter()
+/// Mean over seeds, and 95 % half-width, of the values `at(n)` per N of `ns`: points for a
+/// figure (the non-finite values left out, an N without any too).
+fn points_per_n(ns: Vec<u64>, at: impl Fn(u64) -> Vec<f64>) -> (Vec<(f64, f64)>, Vec<f64>) {
+    ns.into_iter()
         .filter_map(|n| {
-            let v: Vec<f64> = run
-                .pulls_at(theta, n)
-                .iter()
-                .map(|p| f(p))
-                .filter(|x| x.is_finite())
-                .collect();
+            let v: Vec<f64> = at(n).into_iter().filter(|x| x.is_finite()).collect();
             let (m, h) = mean_ci95(&v);
             m.is_finite()
                 .then_some(((symlog(n as f64), m), if h.is_finite() { h } else { 0.0 }))
         })
         .unzip()
+}
+
+/// [`points_per_n`] of `f` over the finished pulls of angle θ.
+fn per_n(
+    run: &RunData,
+    theta: f64,
+    f: impl Fn(&super::reproduction::PullData) -> f64,
+) -> (Vec<(f64, f64)>, Vec<f64>) {
+    points_per_n(run.cycles_of(theta), |n| {
+        run.pulls_at(theta, n).iter().map(|p| f(p)).collect()
+    })
+}
+
+/// [`points_per_n`] of ⟨T⟩ at rest (net `k`) of angle θ, from every rest snapshot (pull
+/// finished or not).
+fn rest_per_n(run: &RunData, theta: f64, k: usize) -> (Vec<(f64, f64)>, Vec<f64>) {
+    points_per_n(run.rest_cycles_of(theta), |n| {
+        super::claims::t_rest(run, theta, n, k)
+            .into_iter()
+            .map(|r| r.1)
+            .collect()
+    })
 }
 
 fn plot(title: &str, x: &str, y: &str, curves: Vec<Curve>) -> Plot {
@@ -195,7 +208,7 @@ pub(super) fn figures(run: &RunData, dir: &Path) -> anyhow::Result<Vec<(String, 
     let mut curves = Vec::new();
     for &th in &thetas {
         for (k, net) in ["half-U", "per-leg"].into_iter().enumerate() {
-            let (points, error) = per_n(run, th, |p| p.t_at(0.0).map_or(f64::NAN, |t| t[k]));
+            let (points, error) = rest_per_n(run, th, k);
             curves.push(Curve {
                 label: format!("θ = {th}°, {net}"),
                 points,

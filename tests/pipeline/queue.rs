@@ -173,21 +173,45 @@ fn a_job_that_is_not_ready_keeps_its_place_and_counts_no_try() {
     assert_eq!(f.left(), "");
 }
 
-#[test]
-fn a_vibration_asked_for_up_to_n_is_stopped_once_that_state_is_stored_and_counts_as_done() {
-    // The stand-in's vibration stores N = 10 after a moment, then would run on for a minute
-    // (exit 3 on SIGTERM, as tangle); `$4` is the job's run folder.
+/// A lane given `asked` (`JOB@…`) and then `next`, the stand-in's `JOB` storing `stored` (in
+/// chain `c`) after a moment and then running on for a minute (exit 3 on SIGTERM, as tangle):
+/// the lane stops it once `stored` is there, counts it done and goes on. (`$4` in the stand-in
+/// is the job's run folder.)
+fn stopped_once_stored(name: &str, asked: &str, next: &str, stored: &str) {
+    let job = asked.split('@').next().unwrap();
     let f = Fixture::new(
-        "queue-upto",
-        "case \"$job\" in */vibration) mkdir -p \"$4/c\"; sleep 0.5; \
-         touch \"$4/c/vibration_N000010.h5\"; trap 'kill $s; exit 3' TERM; \
-         sleep 60 & s=$!; wait;; esac",
+        name,
+        &format!(
+            "case \"$job\" in {job}) mkdir -p \"$4/c\"; sleep 0.5; \
+             touch \"$4/c/{stored}\"; trap 'kill $s; exit 3' TERM; \
+             sleep 60 & s=$!; wait;; esac"
+        ),
     );
-    f.write(&["c/vibration@10", "c/pull_N10"]);
+    f.write(&[asked, next]);
     let t0 = std::time::Instant::now();
     assert_eq!(f.lane(), 0, "{}", std::fs::read_to_string(&f.log).unwrap());
-    assert!(t0.elapsed().as_secs() < 30, "the vibration was not stopped");
-    assert_eq!(f.ran(), lines(&["c/vibration", "c/pull_N10"]));
+    assert!(t0.elapsed().as_secs() < 30, "{job} was not stopped");
+    assert_eq!(f.ran(), lines(&[job, next]));
     assert_eq!(f.left(), "");
     assert!(!f.dir.join("queue.txt.tries").exists(), "no try counted");
+}
+
+#[test]
+fn a_vibration_asked_for_up_to_n_is_stopped_once_that_state_is_stored_and_counts_as_done() {
+    stopped_once_stored(
+        "queue-upto",
+        "c/vibration@10",
+        "c/pull_N10",
+        "vibration_N000010.h5",
+    );
+}
+
+#[test]
+fn a_pull_asked_for_at_rest_is_stopped_once_its_first_snapshot_is_stored() {
+    stopped_once_stored(
+        "queue-rest",
+        "c/pull_N100@rest",
+        "c/pull_N0",
+        "pull_N000100_u0.000.h5",
+    );
 }

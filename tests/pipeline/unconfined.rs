@@ -105,6 +105,16 @@ fn an_unconfined_vibration_killed_inside_resumes_bit_identically() {
         "report/reproduction/digests/tiny-unconfined/{CHAIN}.json"
     ));
     assert!(digest.is_file());
+    // ⟨T⟩ at rest of each pull's bed (its u/L = 0 snapshot), kept apart from the pulls.
+    let kept: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&digest).unwrap()).unwrap();
+    let rests: Vec<u64> = kept["data"]["rests"]
+        .as_array()
+        .expect("rests in the digest")
+        .iter()
+        .map(|r| r["data"]["cycles"].as_u64().unwrap())
+        .collect();
+    assert_eq!(rests, vec![0, 3]);
     let verdicts = std::fs::read_to_string(a.join("report/reproduction/verdicts.csv")).unwrap();
     let gone = a.join("states-gone");
     std::fs::create_dir_all(&gone).unwrap();

@@ -1,0 +1,115 @@
+//! ⟨T⟩ of the bed at rest after N cycles — let settle, rods in, side walls just removed: the
+//! pull's u/L = 0 snapshot — measured whether or not that pull has finished. The snapshot is
+//! written 2–4 minutes into a 100-staple pull (one core; the vibrated beds settle longest), so
+//! the paper's ⟨T⟩ against N (claims 4 and 5, Fig. 10c) costs the vibrations and minutes a
+//! pull, not the pulls' 45 minutes each.
+
+use super::options::AnalysisOptions;
+use super::report::mean_t_both;
+use super::reproduction::Measured;
+use crate::checkpoint::{read_meta, read_state};
+use crate::pipeline::job::Chain;
+use serde::{Deserialize, Serialize};
+
+/// ⟨T⟩ of one chain's bed at rest after `cycles` cycles.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct RestData {
+    /// Crown–leg angle, degrees.
+    pub theta: f64,
+    /// Realisation seed.
+    pub seed: u64,
+    /// Vibration cycles N before the pull.
+    pub cycles: u64,
+    /// ⟨T⟩ [half-U, per-leg].
+    #[serde(with = "super::json_float")]
+    pub t: [f64; 2],
+}
+
+/// The rest snapshots of `chain` stored by its current pull configuration, by N; snapshots of
+/// another configuration are named in `stale`.
+pub fn measure_rests(
+    chain: &Chain,
+    o: &AnalysisOptions,
+    stale: &mut Vec<String>,
+) -> anyhow::Result<Vec<Measured<RestData>>> {
+    let hash = chain.pull_hash();
+    let mut v = Vec::new();
+    for &n in &chain.cycles {
+        let f = chain.pull_snapshot_file(n, 0.0);
+        if !f.is_file() {
+            continue;
+        }
+        if read_meta(&f).map(|m| m.config_hash).ok().as_deref() != Some(hash.as_str()) {
+            stale.push(f.display().to_string());
+            continue;
+        }
+        let s = read_state(&f)?;
+        v.push(Measured {
+            hash: hash.clone(),
+            // The snapshot's cost is the pull's first minutes, counted with the pull.
+            wall_s: 0.0,
+            data: RestData {
+                theta: s.meta.theta_deg,
+                seed: s.meta.seed,
+                cycles: n,
+                t: mean_t_both(&s, o),
+            },
+        });
+    }
+    Ok(v)
+}
+
+/// The rest values of a run: those measured, and for a pull whose digest predates them, its own
+/// u/L = 0 snapshot (each (θ, seed, N) once).
+pub fn with_pull_rests(
+    mut rests: Vec<RestData>,
+    pulls: &[super::reproduction::PullData],
+) -> Vec<RestData> {
+    for p in pulls {
+        let known = rests
+            .iter()
+            .any(|r| r.theta == p.theta && r.seed == p.seed && r.cycles == p.cycles);
+        if let (false, Some(t)) = (known, p.t_at(0.0)) {
+            rests.push(RestData {
+                theta: p.theta,
+                seed: p.seed,
+                cycles: p.cycles,
+                t,
+            });
+        }
+    }
+    rests
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::reproduction::PullData;
+    use super::*;
+
+    #[test]
+    fn a_pull_fills_in_only_the_rests_not_measured() {
+        let measured = RestData {
+            theta: 90.0,
+            seed: 1,
+            cycles: 100,
+            t: [2.0, 3.0],
+        };
+        let pull = |seed, t0| PullData {
+            theta: 90.0,
+            seed,
+            cycles: 100,
+            snapshots: vec![(0.0, [t0, t0]), (0.4, [9.0, 9.0])],
+            ..PullData::default()
+        };
+        let r = with_pull_rests(vec![measured], &[pull(1, 5.0), pull(2, 4.0)]);
+        assert_eq!(r.len(), 2);
+        assert_eq!(r[0], measured, "the measured rest is kept");
+        assert_eq!((r[1].seed, r[1].t), (2, [4.0, 4.0]));
+        // A pull without its u/L = 0 snapshot adds nothing.
+        let bare = PullData {
+            snapshots: vec![(0.4, [9.0, 9.0])],
+            ..pull(3, 0.0)
+        };
+        assert_eq!(with_pull_rests(Vec::new(), &[bare]).len(), 0);
+    }
+}
