@@ -21,7 +21,10 @@
 # without the pull.
 # Jobs whose measurement the reproduction's digests hold are left out unless a job still to run
 # needs their states (`tangle run --digests`; JOB_QUEUE_DIGESTS, default
-# docs/reproduction/digests, a folder that is not there: none).
+# docs/reproduction/digests, a folder that is not there: none) — except a pluviation and a
+# `vibration@N`, which run whatever the digests hold: minutes each, and their states are what
+# the check pipelines' pulls link (tools/link_beds.sh) even when every pull of the main chain
+# is measured already, which `tangle run` cannot know.
 #
 # A job that fails goes to the back of the queue, at most 3 tries (counted in QUEUE.tries),
 # after a pause of JOB_QUEUE_RETRY_S seconds (60). A job that is not ready (exit 4: its input
@@ -82,7 +85,10 @@ while true; do
   esac
   echo "== $(date -u +%FT%TZ) $line" >> "$log"
   digests=()
-  [ -d "$JOB_QUEUE_DIGESTS" ] && digests=(--digests "$JOB_QUEUE_DIGESTS")
+  case "$job" in
+    */pluviation|*/vibration@*) ;;
+    *) [ -d "$JOB_QUEUE_DIGESTS" ] && digests=(--digests "$JOB_QUEUE_DIGESTS") ;;
+  esac
   case "$job" in
     */vibration@*|*/pull_N*@rest)
       # Only as far as asked: stopped (checkpointed) once the state asked for is stored.

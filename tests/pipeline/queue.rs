@@ -215,3 +215,29 @@ fn a_pull_asked_for_at_rest_is_stopped_once_its_first_snapshot_is_stored() {
         "pull_N000100_u0.000.h5",
     );
 }
+
+#[test]
+fn beds_and_vibrations_up_to_n_run_whatever_the_digests_hold() {
+    // The stand-in notes the jobs it was given the digests for.
+    let f = Fixture::new(
+        "queue-digests",
+        "[[ \" $* \" == *\" --digests \"* ]] && echo \"$job\" >> \"$ran.digests\"; \
+         case \"$job\" in */vibration) mkdir -p \"$4/c\"; touch \"$4/c/vibration_N000010.h5\";; esac",
+    );
+    f.write(&["c/pluviation", "c/vibration@10", "c/pull_N10"]);
+    let digests = f.dir.join("digests");
+    std::fs::create_dir_all(&digests).unwrap();
+    let rc = f
+        .lane_command()
+        .env("JOB_QUEUE_DIGESTS", &digests)
+        .status()
+        .unwrap()
+        .code();
+    assert_eq!(rc, Some(0), "{}", std::fs::read_to_string(&f.log).unwrap());
+    assert_eq!(
+        f.ran(),
+        lines(&["c/pluviation", "c/vibration", "c/pull_N10"])
+    );
+    let with = std::fs::read_to_string(f.dir.join("ran.digests")).unwrap();
+    assert_eq!(with, lines(&["c/pull_N10"]));
+}
