@@ -9,9 +9,10 @@
 # pulled at double speed (the quasi-static check, θ = 90°) and with adaptive staples
 # (pipelines/reproduce_adaptive.toml: if that holds, the rest may pull cheaper); then the same
 # at N = 100; the same beds vibrated with flexible staples to N = 100 and pulled to u/L = 0.4
-# (issue 22's check of the rigid vibration); the vibrations to their end, each vibrated bed
-# at rest (a pull's first minute, to its u/L = 0 snapshot: ⟨T⟩ against N, claims 4 and 5,
-# before the pulls), the unconfined vibrations; the half-speed pulls
+# (issue 22's check of the rigid vibration); the vibrations to their end, and the beds at rest
+# after them (a pull's first minutes, to its u/L = 0 snapshot: ⟨T⟩ against N, claims 4 and 5,
+# before the pulls; those after N = 10, 300 and 1,000 come right after the N = 0 pulls), the
+# unconfined vibrations; the half-speed pulls
 # (the costliest check: 2x a default pull's time); then the main grid's other pulls from the
 # largest N down. Jobs done already, or measured in the committed digests and needed by no
 # job still to run, return at once when their turn comes, and a job whose
@@ -36,6 +37,14 @@ for s in 1 2 3; do
   echo "$D theta090.0_seed$s/pull_N0"
   echo "$A theta020.0_seed$s/pull_N0"
 done
+# ⟨T⟩ at rest against N (claims 4 and 5): each chain vibrated to N = 1,000 (6 min) and its
+# beds at rest (a pull's first minutes each; N = 100's come with the pulls below).
+for s in 1 2 3; do
+  for t in 090.0 020.0; do
+    echo "$M theta${t}_seed$s/vibration@1000"
+    for n in 10 300 1000; do echo "$M theta${t}_seed$s/pull_N$n@rest"; done
+  done
+done
 for s in 1 2 3; do
   echo "$M theta090.0_seed$s/pull_N100"
   echo "$A theta090.0_seed$s/pull_N100"
@@ -52,10 +61,8 @@ done
 for s in 1 2 3; do
   for t in 090.0 020.0; do echo "$M theta${t}_seed$s/vibration"; done
 done
-for n in 10 100 300 1000 5000; do
-  for s in 1 2 3; do
-    for t in 020.0 090.0; do echo "$M theta${t}_seed$s/pull_N$n@rest"; done
-  done
+for s in 1 2 3; do
+  for t in 020.0 090.0; do echo "$M theta${t}_seed$s/pull_N5000@rest"; done
 done
 for s in 1 2 3; do echo "$M theta090.0_seed$s/unconfined"; done
 for s in 1 2 3; do
