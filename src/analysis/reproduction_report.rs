@@ -255,8 +255,12 @@ pub fn write_report(inputs: &ReportInputs, md: &Path) -> anyhow::Result<Vec<(u8,
         };
         let _ = writeln!(s, "- [`{name}.png`]({rel}/{name}.png){svg}: {caption}");
     }
-    s.push_str("\nTables: `pulls.csv` (one row per pull), `verdicts.csv`.\n");
+    s.push_str("\nTables: `pulls.csv` (one row per pull), `rests.csv` (⟨T⟩ at rest, one row per chain and N, finished pulls or not), `verdicts.csv`.\n");
     write(&dir.join("pulls.csv"), &pulls_csv(&main))?;
+    write(
+        &dir.join("rests.csv"),
+        &super::reproduction_rest::rests_csv(&main.rests),
+    )?;
     write(&dir.join("verdicts.csv"), &verdicts)?;
     write(md, &s)?;
     Ok(claims.iter().map(|c| (c.number, c.verdict)).collect())

@@ -81,6 +81,24 @@ pub fn with_pull_rests(
     rests
 }
 
+/// The table of the rests (`rests.csv`): one row per chain and N, by θ, seed and N.
+pub fn rests_csv(rests: &[RestData]) -> String {
+    let mut rows = rests.to_vec();
+    rows.sort_by(|a, b| {
+        (a.theta.total_cmp(&b.theta))
+            .then(a.seed.cmp(&b.seed))
+            .then(a.cycles.cmp(&b.cycles))
+    });
+    let mut s = String::from("theta_deg,seed,cycles,mean_T_rest_half_u,mean_T_rest_per_leg\n");
+    for r in rows {
+        s.push_str(&format!(
+            "{},{},{},{:.4},{:.4}\n",
+            r.theta, r.seed, r.cycles, r.t[0], r.t[1]
+        ));
+    }
+    s
+}
+
 #[cfg(test)]
 mod tests {
     use super::super::reproduction::PullData;
@@ -111,5 +129,11 @@ mod tests {
             ..pull(3, 0.0)
         };
         assert_eq!(with_pull_rests(Vec::new(), &[bare]).len(), 0);
+        let table = rests_csv(&r);
+        assert_eq!(
+            table.lines().nth(2),
+            Some("90,2,100,4.0000,4.0000"),
+            "{table}"
+        );
     }
 }
