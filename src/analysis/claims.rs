@@ -447,17 +447,21 @@ pub fn entanglement_vs_cycles(run: &RunData) -> Claim {
     }
 }
 
+/// The fewest cycles at which claim 5's growth is judged: the paper's is at N = 5,000, and by
+/// its claim 2 ⟨T⟩ saturates from N ~ 300, so a growth over fewer cycles would be judged early.
+const GROWTH_MIN_CYCLES: u64 = 1000;
+
 /// Claim 5: at the largest N, ⟨T⟩ grew ×6 (θ = 20°) and ×2.6 (θ = 90°) over N = 0.
 pub fn entanglement_growth(run: &RunData) -> Claim {
     const TITLE: &str = "Growth of ⟨T⟩ from N = 0 to the largest N: ×6 (20°), ×2.6 (90°)";
     const PAPER: &str = "Applying N = 5,000 cycles increases the average entanglement by a factor of 6 for θ = 20° bundles and ~2.6 for θ = 90° bundles.";
     let ns = rest_cycles(run);
-    let Some(&last) = ns.last().filter(|&&l| ns[0] == 0 && l > 0) else {
+    let Some(&last) = ns.last().filter(|&&l| ns[0] == 0 && l >= GROWTH_MIN_CYCLES) else {
         return pending(
             5,
             TITLE,
             PAPER,
-            "u/L = 0 snapshots of both angles at N = 0 and a vibrated N",
+            "u/L = 0 snapshots of both angles at N = 0 and at N ≥ 1,000 (the paper's growth is at 5,000 cycles, its ⟨T⟩ saturated from ~300)",
         );
     };
     let mut m = format!(

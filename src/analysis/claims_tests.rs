@@ -111,6 +111,13 @@ fn entanglement_at_rest_is_judged_without_the_vibrated_pulls() {
     let c4 = claims::entanglement_vs_cycles(&r);
     assert_eq!(c4.verdict, Verdict::Reproduced, "{}", c4.reason);
     assert_eq!(claims::entanglement_growth(&r).verdict, Verdict::Not);
+    // Up to N = 300 only, the growth is not judged (it is the paper's at 5,000 cycles).
+    let mut early = r.clone();
+    early.rests.retain(|x| x.cycles <= 300);
+    assert_eq!(
+        claims::entanglement_growth(&early).verdict,
+        Verdict::Pending
+    );
     // Without the rests of one angle beyond N = 0, neither is judged.
     r.rests.retain(|x| x.theta == 90.0 || x.cycles == 0);
     assert_eq!(claims::entanglement_vs_cycles(&r).verdict, Verdict::Pending);
