@@ -391,12 +391,12 @@ pub fn entanglement_vs_cycles(run: &RunData) -> Claim {
     const TITLE: &str = "⟨T⟩ rises with N, fastest for N ~ 100–1,000; θ = 20° below θ = 90°";
     const PAPER: &str = "Fig. 10c: the average entanglement ⟨T⟩ increases with the applied cycles, the system being most sensitive in the N = 100 to 1,000 range; θ = 20° bundles are consistently below θ = 90°.";
     let ns = rest_cycles(run);
-    if ns.len() < 3 || ns[0] != 0 {
+    if ns.len() < 3 || ns[0] != 0 || ns.last() < Some(&MIN_LARGEST_CYCLES) {
         return pending(
             4,
             TITLE,
             PAPER,
-            "u/L = 0 snapshots of both angles at N = 0 and at least two vibrated N",
+            "u/L = 0 snapshots of both angles at N = 0 and at least two vibrated N, up to N ≥ 1,000 (the range the paper finds most sensitive ends there)",
         );
     }
     let (mut m, cols) = t_table(run, &ns);
@@ -447,16 +447,20 @@ pub fn entanglement_vs_cycles(run: &RunData) -> Claim {
     }
 }
 
-/// The fewest cycles at which claim 5's growth is judged: the paper's is at N = 5,000, and by
-/// its claim 2 ⟨T⟩ saturates from N ~ 300, so a growth over fewer cycles would be judged early.
-const GROWTH_MIN_CYCLES: u64 = 1000;
+/// The largest N needed before claims 4 and 5 are judged: claim 4's sensitive range ends at
+/// 1,000 cycles, claim 5's growth is the paper's at 5,000, and by its claim 2 ⟨T⟩ saturates
+/// from N ~ 300, so a growth over fewer cycles would be judged early.
+const MIN_LARGEST_CYCLES: u64 = 1000;
 
 /// Claim 5: at the largest N, ⟨T⟩ grew ×6 (θ = 20°) and ×2.6 (θ = 90°) over N = 0.
 pub fn entanglement_growth(run: &RunData) -> Claim {
     const TITLE: &str = "Growth of ⟨T⟩ from N = 0 to the largest N: ×6 (20°), ×2.6 (90°)";
     const PAPER: &str = "Applying N = 5,000 cycles increases the average entanglement by a factor of 6 for θ = 20° bundles and ~2.6 for θ = 90° bundles.";
     let ns = rest_cycles(run);
-    let Some(&last) = ns.last().filter(|&&l| ns[0] == 0 && l >= GROWTH_MIN_CYCLES) else {
+    let Some(&last) = ns
+        .last()
+        .filter(|&&l| ns[0] == 0 && l >= MIN_LARGEST_CYCLES)
+    else {
         return pending(
             5,
             TITLE,

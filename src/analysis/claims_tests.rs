@@ -111,9 +111,14 @@ fn entanglement_at_rest_is_judged_without_the_vibrated_pulls() {
     let c4 = claims::entanglement_vs_cycles(&r);
     assert_eq!(c4.verdict, Verdict::Reproduced, "{}", c4.reason);
     assert_eq!(claims::entanglement_growth(&r).verdict, Verdict::Not);
-    // Up to N = 300 only, the growth is not judged (it is the paper's at 5,000 cycles).
+    // Up to N = 300 only, neither is judged (the sensitive range ends at 1,000 cycles, the
+    // growth is the paper's at 5,000).
     let mut early = r.clone();
     early.rests.retain(|x| x.cycles <= 300);
+    assert_eq!(
+        claims::entanglement_vs_cycles(&early).verdict,
+        Verdict::Pending
+    );
     assert_eq!(
         claims::entanglement_growth(&early).verdict,
         Verdict::Pending
