@@ -92,12 +92,16 @@ pub(super) fn t_rest(run: &RunData, theta: f64, n: u64, k: usize) -> Vec<(u64, f
     v
 }
 
-/// The N with ⟨T⟩ at rest of both angles (finished pulls or not), ascending.
+/// The N with ⟨T⟩ at rest of at least 2 seeds of each angle (finished pulls or not; one seed
+/// has no interval to judge by), ascending.
 pub(super) fn rest_cycles(run: &RunData) -> Vec<u64> {
-    let a = run.rest_cycles_of(20.0);
     run.rest_cycles_of(90.0)
         .into_iter()
-        .filter(|n| a.contains(n))
+        .filter(|&n| {
+            [20.0, 90.0]
+                .iter()
+                .all(|&th| t_rest(run, th, n, 0).len() >= 2)
+        })
         .collect()
 }
 
@@ -179,10 +183,10 @@ pub fn strength_at_rest(run: &RunData) -> Claim {
     };
     let reason = match verdict {
         Verdict::Reproduced => {
-            "θ = 90° is stronger and the seeds' interval excludes no difference".into()
+            "θ = 90° is stronger and the 95 % interval of the difference over seeds excludes zero".into()
         }
         Verdict::Partly => {
-            "θ = 90° is stronger in the mean, but the interval includes no difference".into()
+            "θ = 90° is stronger in the mean, but the 95 % interval of the difference includes zero".into()
         }
         _ => "θ = 20° is as strong or stronger at N = 0".into(),
     };
@@ -396,7 +400,7 @@ pub fn entanglement_vs_cycles(run: &RunData) -> Claim {
             4,
             TITLE,
             PAPER,
-            "u/L = 0 snapshots of both angles at N = 0 and at least two vibrated N, up to N ≥ 1,000 (the range the paper finds most sensitive ends there)",
+            "u/L = 0 snapshots of at least 2 seeds of each angle at N = 0 and at two vibrated N, up to N ≥ 1,000 (the range the paper finds most sensitive ends there)",
         );
     }
     let (mut m, cols) = t_table(run, &ns);
@@ -465,7 +469,7 @@ pub fn entanglement_growth(run: &RunData) -> Claim {
             5,
             TITLE,
             PAPER,
-            "u/L = 0 snapshots of both angles at N = 0 and at N ≥ 1,000 (the paper's growth is at 5,000 cycles, its ⟨T⟩ saturated from ~300)",
+            "u/L = 0 snapshots of at least 2 seeds of each angle at N = 0 and at N ≥ 1,000 (the paper's growth is at 5,000 cycles, its ⟨T⟩ saturated from ~300)",
         );
     };
     let mut m = format!(

@@ -123,6 +123,15 @@ fn entanglement_at_rest_is_judged_without_the_vibrated_pulls() {
         claims::entanglement_growth(&early).verdict,
         Verdict::Pending
     );
+    // One seed of θ = 90° beyond N = 300 leaves no interval there: not judged either.
+    let mut one = r.clone();
+    one.rests
+        .retain(|x| x.cycles <= 300 || x.theta == 20.0 || x.seed == 1);
+    assert_eq!(
+        claims::entanglement_vs_cycles(&one).verdict,
+        Verdict::Pending
+    );
+    assert_eq!(claims::entanglement_growth(&one).verdict, Verdict::Pending);
     // Without the rests of one angle beyond N = 0, neither is judged.
     r.rests.retain(|x| x.theta == 90.0 || x.cycles == 0);
     assert_eq!(claims::entanglement_vs_cycles(&r).verdict, Verdict::Pending);
