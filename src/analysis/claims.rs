@@ -183,10 +183,12 @@ pub fn strength_at_rest(run: &RunData) -> Claim {
     };
     let reason = match verdict {
         Verdict::Reproduced => {
-            "θ = 90° is stronger and the 95 % interval of the difference over seeds excludes zero".into()
+            "θ = 90° is stronger and the 95 % interval of the difference over seeds excludes zero"
+                .into()
         }
         Verdict::Partly => {
-            "θ = 90° is stronger in the mean, but the 95 % interval of the difference includes zero".into()
+            "θ = 90° is stronger in the mean, but the 95 % interval of the difference includes zero"
+                .into()
         }
         _ => "θ = 20° is as strong or stronger at N = 0".into(),
     };
