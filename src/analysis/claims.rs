@@ -4,6 +4,7 @@
 //! not there yet is `Pending`, never guessed. Claims 7–9 are in `claims_more.rs`.
 
 use super::reproduction::RunData;
+pub(super) use super::reproduction_rest::{rest_cycles, t_rest};
 use crate::model_study::{difference_ci95, mean_ci95, paired_difference_ci95};
 use std::fmt::Write as _;
 
@@ -77,32 +78,6 @@ pub(super) fn finite(v: Vec<f64>) -> Vec<f64> {
 /// Per-seed ⟨ln F_s⟩ of angle θ after N cycles.
 pub(super) fn ln_f(run: &RunData, theta: f64, n: u64) -> Vec<f64> {
     finite(run.pulls_at(theta, n).iter().map(|p| p.mean_ln()).collect())
-}
-
-/// Per-seed ⟨T⟩ at rest (the pull's u/L = 0 snapshot) of angle θ after N cycles, net `k`
-/// (0: half-U, 1: per-leg), by seed.
-pub(super) fn t_rest(run: &RunData, theta: f64, n: u64, k: usize) -> Vec<(u64, f64)> {
-    let mut v: Vec<(u64, f64)> = run
-        .rests
-        .iter()
-        .filter(|r| r.theta == theta && r.cycles == n)
-        .map(|r| (r.seed, r.t[k]))
-        .collect();
-    v.sort_by_key(|r| r.0);
-    v
-}
-
-/// The N with ⟨T⟩ at rest of at least 2 seeds of each angle (finished pulls or not; one seed
-/// has no interval to judge by), ascending.
-pub(super) fn rest_cycles(run: &RunData) -> Vec<u64> {
-    run.rest_cycles_of(90.0)
-        .into_iter()
-        .filter(|&n| {
-            [20.0, 90.0]
-                .iter()
-                .all(|&th| t_rest(run, th, n, 0).len() >= 2)
-        })
-        .collect()
 }
 
 /// Values of `a` and `b` paired by seed (seeds in both only).

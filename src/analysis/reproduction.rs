@@ -8,7 +8,6 @@ use super::force_chains::chain_members;
 use super::neck::neck_of_world;
 use super::options::AnalysisOptions;
 use super::report::{CHAIN_FRACTION, log_moments, mean_t_both, peak_rule, series};
-pub use super::reproduction_rest::RestData;
 use super::tables::files;
 use super::tracking::EntanglementTrack;
 use crate::checkpoint::{StateFile, read_state};
@@ -182,6 +181,20 @@ pub struct BedData {
     /// Packing fraction.
     #[serde(with = "super::json_float")]
     pub packing: f64,
+    /// ⟨T⟩ [half-U, per-leg].
+    #[serde(with = "super::json_float")]
+    pub t: [f64; 2],
+}
+
+/// ⟨T⟩ of one chain's bed at rest after `cycles` cycles.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct RestData {
+    /// Crown–leg angle, degrees.
+    pub theta: f64,
+    /// Realisation seed.
+    pub seed: u64,
+    /// Vibration cycles N before the pull.
+    pub cycles: u64,
     /// ⟨T⟩ [half-U, per-leg].
     #[serde(with = "super::json_float")]
     pub t: [f64; 2],
@@ -469,7 +482,6 @@ pub fn measure_chain(
             });
         }
     }
-    data.rests = super::reproduction_rest::measure_rests(chain, &o, stale)?;
     let hash = chain.vibration_hash();
     let vib = current(files(dir, "vibration_N"), &hash, stale);
     if let Some(last) = vib.last() {
@@ -542,8 +554,6 @@ impl RunData {
             }
             run.rests.extend(c.rests.iter().map(|r| r.data));
         }
-        run.rests =
-            super::reproduction_rest::with_pull_rests(std::mem::take(&mut run.rests), &run.pulls);
         run.pull_speed = run.pulls.first().map_or(0.0, |p| p.speed);
         run
     }

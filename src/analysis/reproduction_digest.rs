@@ -263,7 +263,9 @@ pub fn gather(src: &Source, digests: &Path) -> anyhow::Result<Gathered> {
     let expanded = Chain::expand(&src.spec, &src.dir);
     for chain in &expanded {
         let states = if chain.dir.is_dir() {
-            measure_chain(chain, &mut stale)?
+            let mut data = measure_chain(chain, &mut stale)?;
+            data.rests = super::reproduction_rest::measure_rests(chain, &mut stale)?;
+            data
         } else {
             ChainData::default()
         };
@@ -281,7 +283,7 @@ pub fn gather(src: &Source, digests: &Path) -> anyhow::Result<Gathered> {
         chains.push(merged);
     }
     Ok(Gathered {
-        run: RunData::from_chains(&src.dir, &chains),
+        run: super::reproduction_rest::with_rests_of_pulls(RunData::from_chains(&src.dir, &chains)),
         from_states: tally.states,
         from_digests: tally.digests,
         stale,

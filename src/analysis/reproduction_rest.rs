@@ -6,32 +6,17 @@
 
 use super::options::AnalysisOptions;
 use super::report::mean_t_both;
-use super::reproduction::Measured;
+use super::reproduction::{Measured, RestData, RunData};
 use crate::checkpoint::{read_meta, read_state};
 use crate::pipeline::job::Chain;
-use serde::{Deserialize, Serialize};
-
-/// ⟨T⟩ of one chain's bed at rest after `cycles` cycles.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
-pub struct RestData {
-    /// Crown–leg angle, degrees.
-    pub theta: f64,
-    /// Realisation seed.
-    pub seed: u64,
-    /// Vibration cycles N before the pull.
-    pub cycles: u64,
-    /// ⟨T⟩ [half-U, per-leg].
-    #[serde(with = "super::json_float")]
-    pub t: [f64; 2],
-}
 
 /// The rest snapshots of `chain` stored by its current pull configuration, by N; snapshots of
 /// another configuration are named in `stale`.
 pub fn measure_rests(
     chain: &Chain,
-    o: &AnalysisOptions,
     stale: &mut Vec<String>,
 ) -> anyhow::Result<Vec<Measured<RestData>>> {
+    let o = &AnalysisOptions::default();
     let hash = chain.pull_hash();
     let mut v = Vec::new();
     for &n in &chain.cycles {
@@ -59,6 +44,12 @@ pub fn measure_rests(
     Ok(v)
 }
 
+/// `run` with the rests of its pulls added where it has none of its own ([`with_pull_rests`]).
+pub fn with_rests_of_pulls(mut run: RunData) -> RunData {
+    run.rests = with_pull_rests(std::mem::take(&mut run.rests), &run.pulls);
+    run
+}
+
 /// The rest values of a run: those measured, and for a pull whose digest predates them, its own
 /// u/L = 0 snapshot (each (θ, seed, N) once).
 pub fn with_pull_rests(
@@ -79,6 +70,32 @@ pub fn with_pull_rests(
         }
     }
     rests
+}
+
+/// Per-seed ⟨T⟩ at rest (the pull's u/L = 0 snapshot) of angle θ after N cycles, net `k`
+/// (0: half-U, 1: per-leg), by seed.
+pub(super) fn t_rest(run: &RunData, theta: f64, n: u64, k: usize) -> Vec<(u64, f64)> {
+    let mut v: Vec<(u64, f64)> = run
+        .rests
+        .iter()
+        .filter(|r| r.theta == theta && r.cycles == n)
+        .map(|r| (r.seed, r.t[k]))
+        .collect();
+    v.sort_by_key(|r| r.0);
+    v
+}
+
+/// The N with ⟨T⟩ at rest of at least 2 seeds of each angle (finished pulls or not; one seed
+/// has no interval to judge by), ascending.
+pub(super) fn rest_cycles(run: &RunData) -> Vec<u64> {
+    run.rest_cycles_of(90.0)
+        .into_iter()
+        .filter(|&n| {
+            [20.0, 90.0]
+                .iter()
+                .all(|&th| t_rest(run, th, n, 0).len() >= 2)
+        })
+        .collect()
 }
 
 /// The table of the rests (`rests.csv`): one row per chain and N, by θ, seed and N.
