@@ -17,7 +17,7 @@
 # stored, then stops it with SIGTERM (checkpointed; the plain job later goes on from there):
 # on a machine that does not keep its disk, a session vibrates only as far as its pulls need.
 # A job `CHAIN/pull_NX@rest` runs that pull only until its u/L = 0 snapshot (the bed at rest,
-# rods in, side walls off) is stored (2-4 min at 100 staples): ⟨T⟩ at rest after N cycles
+# rods in, side walls off) is stored (2-12 min at 100 staples): ⟨T⟩ at rest after N cycles
 # without the pull.
 # Jobs whose measurement the reproduction's digests hold are left out unless a job still to run
 # needs their states (`tangle run --digests`; JOB_QUEUE_DIGESTS, default

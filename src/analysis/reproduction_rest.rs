@@ -1,8 +1,8 @@
 //! ⟨T⟩ of the bed at rest after N cycles — let settle, rods in, side walls just removed: the
 //! pull's u/L = 0 snapshot — measured whether or not that pull has finished. The snapshot is
-//! written 2–4 minutes into a 100-staple pull (one core; the vibrated beds settle longest), so
-//! the paper's ⟨T⟩ against N (claims 4 and 5, Fig. 10c) costs the vibrations and minutes a
-//! pull, not the pulls' 45 minutes each.
+//! written 2–3 minutes into a 100-staple pull from N = 0 and 5–12 minutes into one from a
+//! vibrated bed (which settles longer; three jobs on two cores), so the paper's ⟨T⟩ against N
+//! (claims 4 and 5, Fig. 10c) costs the vibrations and minutes a bed, not 45 minutes a pull.
 
 use super::options::AnalysisOptions;
 use super::report::mean_t_both;
