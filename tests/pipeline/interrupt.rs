@@ -26,13 +26,15 @@ fn sigterm_saves_a_checkpoint_and_the_resumed_run_is_bit_identical() {
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    // Vibration writes the N = 0 state as it starts; stop it 2.5 s (about 2.5 cycles) later.
+    // The vibration checkpoints after each cycle; stop it a fifth of a cycle after the first
+    // one (mid-cycle, five cycles before its end). A fixed delay from the vibration's start
+    // was outrun once the kernel got faster.
     let chain = b.join("theta090.0_seed1");
     wait_for_file(
-        &chain.join("vibration_N000000.h5"),
-        "vibration never started",
+        &chain.join("vibration_checkpoint.h5"),
+        "vibration never checkpointed",
     );
-    std::thread::sleep(Duration::from_millis(2500));
+    std::thread::sleep(Duration::from_millis(80));
     let pid = child.id().to_string();
     assert!(
         std::process::Command::new("kill")

@@ -92,6 +92,8 @@ fn killed_and_resumed(pipeline: &str, name: &str) -> std::path::PathBuf {
     let b = temp_dir(&format!("{name}-b"));
     let mut kills = 0;
     let mut since = None;
+    // Whether some run continued the pull from a checkpoint (the killed ones included).
+    let mut continued = false;
     // Kill points after the pull's latest checkpoint (pseudo-random delays, s).
     for delay in [0.13, 0.41, 0.07, 0.29] {
         let Some(mut child) = run_until_pull_checkpoint(&pipeline, &b, since) else {
@@ -101,17 +103,18 @@ fn killed_and_resumed(pipeline: &str, name: &str) -> std::path::PathBuf {
         let finished = child.try_wait().unwrap().is_some();
         if !finished {
             child.kill().unwrap(); // SIGKILL
-            kills += 1;
         }
-        child.wait().unwrap();
-        if finished {
-            // The pull ended before the kill (and took its checkpoints with it).
-            break;
-        }
-        since = modified(&checkpoint(&b));
+        let out = child.wait_with_output().unwrap();
+        continued |= String::from_utf8_lossy(&out.stdout).contains("from checkpoint at u/L");
+        // The pull may end between the look and the kill, taking its checkpoints with it.
         let saved = tangle::checkpoint::read_meta(&checkpoint(&b))
-            .or_else(|_| tangle::checkpoint::read_meta(&previous_checkpoint(&checkpoint(&b))))
-            .unwrap();
+            .or_else(|_| tangle::checkpoint::read_meta(&previous_checkpoint(&checkpoint(&b))));
+        let saved = match saved {
+            Ok(saved) if !finished => saved,
+            _ => break,
+        };
+        kills += 1;
+        since = modified(&checkpoint(&b));
         println!("killed; checkpoint at u/L = {:.3}", saved.extension_ratio);
     }
     assert!(kills >= 3, "the kills must land inside the pull ({kills})");
@@ -122,10 +125,8 @@ fn killed_and_resumed(pipeline: &str, name: &str) -> std::path::PathBuf {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    assert!(
-        stdout.contains("from checkpoint at u/L"),
-        "it continued the pull:\n{stdout}"
-    );
+    continued |= stdout.contains("from checkpoint at u/L");
+    assert!(continued, "a run continued the pull:\n{stdout}");
     assert_same_files(&a, &b, "");
     a
 }

@@ -229,8 +229,9 @@ fn sigtermed_vibration_task_requeues_resumes_and_stays_bit_identical() {
     let a = local_reference();
     let d = temp_dir("slurm-term");
     let ids = submit(&d, "tangle-test-term");
-    let started = d.join("theta090.0_seed1/vibration_N000000.h5");
-    let log = term_task_and_wait(&d, &ids, "vibration", &started, Duration::from_secs(2));
+    // Mid-cycle, after the first of the vibration's per-cycle checkpoints.
+    let first = d.join("theta090.0_seed1/vibration_checkpoint.h5");
+    let log = term_task_and_wait(&d, &ids, "vibration", &first, Duration::from_millis(80));
     assert!(
         log.contains("vibration_checkpoint.h5) to 6"),
         "the requeued task resumed from the checkpoint: {log}"
