@@ -9,7 +9,7 @@
 //! on disk win over a digest (the analysis is rerun on them); a digest item whose hash is not
 //! the job's under the pipeline as it is now, or that an older analysis wrote, is dropped.
 
-use super::reproduction::{ChainData, Measured, RestData, RunData, measure_chain};
+use super::reproduction::{ChainData, Measured, RunData, measure_chain};
 use crate::pipeline::job::Chain;
 use crate::pipeline::spec::PipelineSpec;
 use serde::{Deserialize, Serialize};
@@ -186,6 +186,30 @@ fn pick_longer<T>(
     }
 }
 
+/// For each N of `chain`, its item (a pull, a bed at rest) measured from the states, or else
+/// from the digest (`pick`); `of` are (from the states, from the digest).
+fn by_cycles<T>(
+    chain: &Chain,
+    of: (Vec<Measured<T>>, Vec<Measured<T>>),
+    cycles: impl Fn(&T) -> u64,
+    what: impl Fn(u64) -> String,
+    tally: &mut Tally,
+    stale: &mut Vec<String>,
+) -> Vec<Measured<T>> {
+    let (mut from_states, mut from_digest) = of;
+    let take = |v: &mut Vec<Measured<T>>, n| {
+        v.iter()
+            .position(|m| cycles(&m.data) == n)
+            .map(|k| v.remove(k))
+    };
+    let mut kept = Vec::new();
+    for &n in &chain.cycles {
+        let (s, d) = (take(&mut from_states, n), take(&mut from_digest, n));
+        kept.extend(pick(s, d, &chain.pull_hash(), &what(n), tally, stale));
+    }
+    kept
+}
+
 fn merge(
     chain: &Chain,
     states: ChainData,
@@ -194,33 +218,23 @@ fn merge(
     stale: &mut Vec<String>,
 ) -> ChainData {
     let name = chain.name();
-    let mut pulls = Vec::new();
-    let mut from_digest = digest.pulls;
-    let mut from_states = states.pulls;
-    for &n in &chain.cycles {
-        let take = |v: &mut Vec<Measured<_>>| {
-            v.iter()
-                .position(|p: &Measured<super::reproduction::PullData>| p.data.cycles == n)
-                .map(|k| v.remove(k))
-        };
-        let (s, d) = (take(&mut from_states), take(&mut from_digest));
-        let what = format!("{name}/pull_N{n}");
-        pulls.extend(pick(s, d, &chain.pull_hash(), &what, tally, stale));
-    }
-    let mut rests = Vec::new();
-    let (mut from_digest, mut from_states) = (digest.rests, states.rests);
-    for &n in &chain.cycles {
-        let take = |v: &mut Vec<Measured<RestData>>| {
-            v.iter()
-                .position(|r| r.data.cycles == n)
-                .map(|k| v.remove(k))
-        };
-        let (s, d) = (take(&mut from_states), take(&mut from_digest));
-        let what = format!("{name}/pull_N{n} at rest");
-        // Not counted: the tally is of jobs, and a rest is the first minutes of a pull.
-        let uncounted = &mut Tally::default();
-        rests.extend(pick(s, d, &chain.pull_hash(), &what, uncounted, stale));
-    }
+    let pulls = by_cycles(
+        chain,
+        (states.pulls, digest.pulls),
+        |p| p.cycles,
+        |n| format!("{name}/pull_N{n}"),
+        tally,
+        stale,
+    );
+    // Not counted: the tally is of jobs, and a rest is the first minutes of a pull.
+    let rests = by_cycles(
+        chain,
+        (states.rests, digest.rests),
+        |r| r.cycles,
+        |n| format!("{name}/pull_N{n} at rest"),
+        &mut Tally::default(),
+        stale,
+    );
     ChainData {
         chain: name.clone(),
         bed: pick(
@@ -342,7 +356,7 @@ pub fn measured_jobs(
 
 #[cfg(test)]
 mod tests {
-    use super::super::reproduction::{BedData, PullData, VibrationData};
+    use super::super::reproduction::{BedData, PullData, RestData, VibrationData};
     use super::*;
 
     fn chain() -> Chain {
