@@ -149,10 +149,14 @@ pub(super) fn figures(run: &RunData, dir: &Path) -> anyhow::Result<Vec<(String, 
             .collect();
         save_as(
             &format!("fig6_force_extension_theta{th}"),
-            format!(
-                "Force against u/L, θ = {th}°, N = 0 and N = {}, as the paper's Fig. 6b, c.",
-                last(th)
-            ),
+            match last(th) {
+                0 => format!(
+                    "Force against u/L, θ = {th}°, N = 0 (no vibrated pull yet), as the paper's Fig. 6b."
+                ),
+                n => format!(
+                    "Force against u/L, θ = {th}°, N = 0 and N = {n}, as the paper's Fig. 6b, c."
+                ),
+            },
             plot(
                 &format!("Force-extension, θ = {th}°"),
                 "u/L",
@@ -301,9 +305,11 @@ pub(super) fn figures(run: &RunData, dir: &Path) -> anyhow::Result<Vec<(String, 
     Ok(out)
 }
 
-/// The paper's Fig. 9: the force-chain renderings `tangle analyze` made of seed 1's pulls from
-/// N = 0 and the largest N, copied beside the report where they exist: at u/L = 0.8 (during
-/// the pull, as the paper shows them), else at the pull's end.
+/// The paper's Fig. 9: the 75 % force chain of the pulls from N = 0 and the largest N of each
+/// angle, at u/L = 0.8 (during the pull, as the paper shows them) or else at the pull's end,
+/// of the lowest seed whose states this machine has: rendered from the state (`tools/render.py`
+/// through the Python that `make pyenv` builds), or else copied from the renderings `tangle
+/// analyze` made of seed 1 (`analysis/figures/snapshots`). None where neither is at hand.
 pub(super) fn force_chain_snapshots(
     run: &RunData,
     dir: &Path,
@@ -311,7 +317,15 @@ pub(super) fn force_chain_snapshots(
     let mut out = Vec::new();
     let snapshots = run.dir.join("analysis/figures/snapshots");
     for th in run.thetas() {
-        for n in [0, run.cycles_of(th).last().copied().unwrap_or(0)] {
+        let mut ends = vec![0, run.cycles_of(th).last().copied().unwrap_or(0)];
+        ends.dedup();
+        for n in ends {
+            let name = format!("fig9_force_chain_theta{th}_N{n}");
+            let png = dir.join(format!("{name}.png"));
+            if let Some((seed, when)) = render_fig9(run, th, n, &png) {
+                out.push((name, format!("The 75 % force chain {when}, θ = {th}°, N = {n}, seed {seed} (`tools/render.py`, as the paper's Fig. 9).")));
+                continue;
+            }
             let stem = format!("theta{th:05.1}_seed1_pull_N{n:06}");
             let Some((from, when)) = [
                 (format!("{stem}_u0.800_force_chain.png"), "at u/L = 0.8"),
@@ -322,12 +336,43 @@ pub(super) fn force_chain_snapshots(
             .find(|(f, _)| f.is_file()) else {
                 continue;
             };
-            let name = format!("fig9_force_chain_theta{th}_N{n}");
-            std::fs::copy(&from, dir.join(format!("{name}.png")))?;
+            std::fs::copy(&from, &png)?;
             out.push((name, format!("The 75 % force chain {when}, θ = {th}°, N = {n}, seed 1 (rendered by `tangle render`, as the paper's Fig. 9).")));
         }
     }
     Ok(out)
+}
+
+/// Renders Fig. 9's panel for (θ, N) from the lowest seed whose finished pull's state is in the
+/// run folder; returns (seed, when in the pull), or None (no state here, or no renderer: said
+/// on stderr).
+fn render_fig9(run: &RunData, th: f64, n: u64, png: &Path) -> Option<(u64, &'static str)> {
+    for p in run.pulls_at(th, n) {
+        let chain = run.dir.join(format!("theta{th:05.1}_seed{}", p.seed));
+        let found = [
+            (format!("pull_N{n:06}_u0.800.h5"), "at u/L = 0.8"),
+            (format!("pull_N{n:06}.h5"), "at the end of the pull"),
+        ]
+        .into_iter()
+        .map(|(f, w)| (chain.join(f), w))
+        .find(|(f, _)| f.is_file());
+        let Some((state, when)) = found else {
+            continue;
+        };
+        // VTK's built-in font has no θ or degree sign.
+        let title = format!(
+            "theta = {th} deg, N = {n}, seed {}: force chain {when}",
+            p.seed
+        );
+        return match crate::view::render::render_force_chain(&state, &title, png) {
+            Ok(()) => Some((p.seed, when)),
+            Err(e) => {
+                eprintln!("tangle: Fig. 9 for θ = {th}°, N = {n} not rendered: {e}");
+                None
+            }
+        };
+    }
+    None
 }
 
 /// A line of angle `th`'s colour.

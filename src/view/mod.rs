@@ -37,6 +37,31 @@ fn name_of(p: &Path) -> String {
         .map_or(String::new(), |n| n.to_string_lossy().into_owned())
 }
 
+/// Writes the view file and XDMF sidecar of one state file; returns the sidecar, its grid and
+/// the state's metadata.
+pub fn write_state_view(
+    state: &Path,
+    reciprocal: bool,
+) -> anyhow::Result<(PathBuf, StateGrid, crate::checkpoint::StateMeta)> {
+    let s = read_state(state)?;
+    let fields = StapleFields::compute(&s.world, reciprocal);
+    let geometry = BoundaryGeometry::of(&s.world);
+    let view = view_path(state);
+    write_view(&view, &s.world, &fields, &geometry)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", view.display()))?;
+    let grid = StateGrid {
+        name: name_of(state).trim_end_matches(".h5").to_string(),
+        state_file: name_of(state),
+        view_file: name_of(&view),
+        spheres: s.world.particles.len(),
+        walls: geometry.walls(),
+        rods: geometry.rods(),
+    };
+    let sidecar = state.with_extension("xdmf");
+    std::fs::write(&sidecar, state_document(&grid))?;
+    Ok((sidecar, grid, s.meta))
+}
+
 /// Writes every state's view file and sidecar and each chain's temporal collections; returns
 /// the sidecars written.
 pub fn write_run_views(dir: &Path, reciprocal: bool) -> anyhow::Result<Vec<PathBuf>> {
@@ -45,30 +70,15 @@ pub fn write_run_views(dir: &Path, reciprocal: bool) -> anyhow::Result<Vec<PathB
         let mut history: Vec<(f64, StateGrid)> = Vec::new();
         let mut pulls: BTreeMap<u64, Vec<(f64, StateGrid)>> = BTreeMap::new();
         for state in state_files(&chain)? {
-            let s = read_state(&state)?;
-            let fields = StapleFields::compute(&s.world, reciprocal);
-            let geometry = BoundaryGeometry::of(&s.world);
-            let view = view_path(&state);
-            write_view(&view, &s.world, &fields, &geometry)
-                .map_err(|e| anyhow::anyhow!("{}: {e}", view.display()))?;
-            let grid = StateGrid {
-                name: name_of(&state).trim_end_matches(".h5").to_string(),
-                state_file: name_of(&state),
-                view_file: name_of(&view),
-                spheres: s.world.particles.len(),
-                walls: geometry.walls(),
-                rods: geometry.rods(),
-            };
-            let sidecar = state.with_extension("xdmf");
-            std::fs::write(&sidecar, state_document(&grid))?;
+            let (sidecar, grid, meta) = write_state_view(&state, reciprocal)?;
             written.push(sidecar);
-            match s.meta.stage.as_str() {
+            match meta.stage.as_str() {
                 "pluviation" => history.push((0.0, grid)),
-                "vibration" => history.push((s.meta.cycles as f64, grid)),
+                "vibration" => history.push((meta.cycles as f64, grid)),
                 "pull" | "pull_snapshot" => pulls
-                    .entry(s.meta.cycles)
+                    .entry(meta.cycles)
                     .or_default()
-                    .push((s.meta.extension_ratio, grid)),
+                    .push((meta.extension_ratio, grid)),
                 _ => {}
             }
         }

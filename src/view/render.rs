@@ -33,29 +33,29 @@ pub enum RenderError {
     Failed(String),
 }
 
-/// Renders the key states of run folder `dir` into `out`; returns the PNGs written.
-pub fn render_run(dir: &Path, out: &Path) -> Result<Vec<PathBuf>, RenderError> {
+/// The Python to render with, once it has shown that it can import vtk.
+fn python_with_vtk() -> Result<PathBuf, RenderError> {
     let py = python();
-    let probe = Command::new(&py).args(["-c", "import vtk"]).output();
-    match probe {
-        Ok(o) if o.status.success() => {}
+    match Command::new(&py).args(["-c", "import vtk"]).output() {
+        Ok(o) if o.status.success() => Ok(py),
         Ok(o) => {
             let msg = String::from_utf8_lossy(&o.stderr);
             let last = msg.lines().last().unwrap_or("import failed").to_string();
-            return Err(RenderError::Unavailable(py.display().to_string(), last));
+            Err(RenderError::Unavailable(py.display().to_string(), last))
         }
-        Err(e) => {
-            return Err(RenderError::Unavailable(
-                py.display().to_string(),
-                e.to_string(),
-            ));
-        }
+        Err(e) => Err(RenderError::Unavailable(
+            py.display().to_string(),
+            e.to_string(),
+        )),
     }
-    let o = Command::new(&py)
+}
+
+/// Runs the render script with `args`; returns the PNGs it printed.
+fn run_script(args: &[&std::ffi::OsStr]) -> Result<Vec<PathBuf>, RenderError> {
+    let o = Command::new(python_with_vtk()?)
         .arg("-c")
         .arg(RENDER_SCRIPT)
-        .arg(dir)
-        .arg(out)
+        .args(args)
         .output()
         .map_err(|e| RenderError::Failed(e.to_string()))?;
     if !o.status.success() {
@@ -68,4 +68,26 @@ pub fn render_run(dir: &Path, out: &Path) -> Result<Vec<PathBuf>, RenderError> {
         .filter(|l| l.ends_with(".png"))
         .map(PathBuf::from)
         .collect())
+}
+
+/// Renders the key states of run folder `dir` into `out`; returns the PNGs written.
+pub fn render_run(dir: &Path, out: &Path) -> Result<Vec<PathBuf>, RenderError> {
+    run_script(&[dir.as_os_str(), out.as_os_str()])
+}
+
+/// Renders the force chain of one state file (its view file and sidecar written beside it
+/// first) to `out_png`, titled `title`.
+pub fn render_force_chain(state: &Path, title: &str, out_png: &Path) -> anyhow::Result<()> {
+    let (sidecar, _, _) = super::write_state_view(state, true)?;
+    let mode_title = [
+        "--state".as_ref(),
+        sidecar.as_os_str(),
+        "--mode".as_ref(),
+        "force_chain".as_ref(),
+        "--title".as_ref(),
+        title.as_ref(),
+        out_png.as_os_str(),
+    ];
+    run_script(&mode_title)?;
+    Ok(())
 }

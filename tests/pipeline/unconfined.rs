@@ -99,6 +99,27 @@ fn an_unconfined_vibration_killed_inside_resumes_bit_identically() {
         "a header and the pulls at N = 0 and 3:\n{table}"
     );
     assert!(a.join("report/reproduction/fig12_unconfined.png").is_file());
+    // Fig. 9 is rendered from the pulls' end states (no u/L = 0.8 snapshot here) where the
+    // Python at hand has vtk (`make test`'s does), and left out of the list where it has not.
+    let vtk = std::env::var_os("TANGLE_PYTHON").is_some_and(|py| {
+        std::process::Command::new(py)
+            .args(["-c", "import vtk"])
+            .status()
+            .is_ok_and(|s| s.success())
+    });
+    for n in [0, 3] {
+        let png = a.join(format!(
+            "report/reproduction/fig9_force_chain_theta90_N{n}.png"
+        ));
+        let listed = text.contains(&format!(
+            "force chain at the end of the pull, θ = 90°, N = {n}, seed 1"
+        ));
+        assert_eq!(
+            (png.is_file(), listed),
+            (vtk, vtk),
+            "Fig. 9, N = {n}:\n{text}"
+        );
+    }
 
     // With the states gone (a fresh machine), the digests it wrote give the same report.
     let digest = a.join(format!(
