@@ -4,20 +4,19 @@
 #
 #   tools/reproduce_queue.sh [RUNS] > RUNS/queue.txt        (RUNS default ../runs)
 #
-# First the beds, seed by seed their vibrations to N = 100 and pulls at N = 0 of both angles (claim 1,
-# and the seed noise every check is judged by), each pull beside its checks: the same bed
-# pulled at double speed (the quasi-static check, θ = 90°) and with adaptive staples
-# (pipelines/reproduce_adaptive.toml: if that holds, the rest may pull cheaper); then the same
-# at N = 100; the same beds vibrated with flexible staples to N = 100 and pulled to u/L = 0.4
-# (issue 22's check of the rigid vibration); the vibrations to their end, and the beds at rest
-# after them (a pull's first minutes, to its u/L = 0 snapshot: ⟨T⟩ against N, claims 4 and 5,
-# before the pulls; those after N = 10, 300 and 1,000 come right after the N = 0 pulls), the
-# unconfined vibrations; the half-speed pulls
+# First the beds, seed by seed their vibrations to N = 100 and pulls at N = 0 of both angles
+# (claim 1, and the seed noise every check is judged by), each pull beside its checks: the
+# same bed pulled at double speed (the quasi-static check, θ = 90°) and with adaptive staples
+# (pipelines/reproduce_adaptive.toml: if that holds, the rest may pull cheaper); the beds at
+# rest after N = 10, 300 and 1,000 (a pull's first minutes, to its u/L = 0 snapshot: ⟨T⟩
+# against N, claims 4 and 5, before the pulls); then the pulls at N = 100 with their checks;
+# the same beds vibrated with flexible staples (issue 22's check of the rigid vibration: their
+# beds at rest after N = 10 first, then to N = 100 and pulled to u/L = 0.4); the vibrations to
+# their end and the beds at rest after them; the unconfined vibrations; the half-speed pulls
 # (the costliest check: 2x a default pull's time); then the main grid's other pulls from the
 # largest N down. Jobs done already, or measured in the committed digests and needed by no
-# job still to run, return at once when their turn comes, and a job whose
-# input is not stored yet comes round again (exit 4); the finite-size runs are left to
-# `make reproduce`.
+# job still to run, return at once when their turn comes, and a job whose input is not
+# stored yet comes round again (exit 4); the finite-size runs are left to `make reproduce`.
 set -u
 R=$(realpath -m "${1:-../runs}")
 M="pipelines/reproduce.toml $R/reproduce"
@@ -51,6 +50,14 @@ for s in 1 2 3; do
   echo "$D theta090.0_seed$s/pull_N100"
   echo "$M theta020.0_seed$s/pull_N100"
   echo "$A theta020.0_seed$s/pull_N100"
+done
+# Issue 22's check at rest, its cheap half first: each bed vibrated 10 cycles with flexible
+# staples (~6 min a chain) and its rest, paired with the main run's (the report's checks).
+for s in 1 2 3; do
+  for t in 020.0 090.0; do
+    echo "$V theta${t}_seed$s/vibration@10"
+    echo "$V theta${t}_seed$s/pull_N10@rest"
+  done
 done
 for s in 1 2 3; do
   for t in 020.0 090.0; do

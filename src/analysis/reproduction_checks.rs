@@ -5,6 +5,7 @@
 
 use super::claims::pm;
 use super::reproduction::{PullData, RunData};
+use super::reproduction_rest::t_rest;
 use crate::model_study::{paired_difference_ci95, sample_sd};
 use crate::pipeline::PipelineSpec;
 use std::fmt::Write as _;
@@ -115,6 +116,64 @@ pub fn checks_section(main: &RunData, runs: &[(String, RunData)]) -> String {
     s
 }
 
+/// The beds at rest (each pull's u/L = 0 snapshot, finished pull or not) of the checks that
+/// vibrate another way, paired with the main run's by (θ, seed, N > 0): ⟨T⟩ of both nets
+/// against the main run's seed noise at that (θ, N). Empty without such rests.
+pub fn rest_checks_section(main: &RunData, runs: &[(String, RunData)]) -> String {
+    let mut rows = String::new();
+    for (label, r) in runs {
+        let mut thetas: Vec<f64> = r.rests.iter().map(|x| x.theta).collect();
+        thetas.sort_by(f64::total_cmp);
+        thetas.dedup();
+        for th in thetas {
+            for n in r.rest_cycles_of(th).into_iter().filter(|&n| n > 0) {
+                let mut cells = Vec::new();
+                let mut below = Some(true);
+                let mut pairs = 0;
+                for k in 0..2 {
+                    let (mine, theirs) = (t_rest(main, th, n, k), t_rest(r, th, n, k));
+                    let (o, m): (Vec<f64>, Vec<f64>) = theirs
+                        .iter()
+                        .filter_map(|(seed, t)| Some((*t, mine.iter().find(|m| m.0 == *seed)?.1)))
+                        .unzip();
+                    pairs = o.len();
+                    let d = paired_difference_ci95(&o, &m);
+                    let noise = sample_sd(&mine.iter().map(|m| m.1).collect::<Vec<_>>());
+                    below = match below {
+                        Some(b) if !noise.is_nan() => Some(b && d.0.abs() < noise),
+                        _ => None,
+                    };
+                    cells.push(pm(d));
+                    cells.push(if noise.is_nan() {
+                        "–".into()
+                    } else {
+                        format!("{noise:.3}")
+                    });
+                }
+                if pairs == 0 {
+                    continue;
+                }
+                let verdict = match below {
+                    Some(true) => "yes",
+                    Some(false) => "no",
+                    None => "undecided (the default has under 2 seeds here)",
+                };
+                let _ = writeln!(
+                    rows,
+                    "| {label} | {th}° | {n} | {pairs} | {} | {verdict} |",
+                    cells.join(" | ")
+                );
+            }
+        }
+    }
+    if rows.is_empty() {
+        return rows;
+    }
+    format!(
+        "The beds at rest after N cycles vibrated another way, before any pull (each pull's u/L = 0 snapshot, the pull finished or not: `CHAIN/pull_NX@rest` jobs), paired with the main run's by (θ, seed, N): issue 22's question whether the rigid vibration changes ⟨T⟩. Seed noise: the standard deviation over the main run's seeds at that (θ, N).\n\n| vibrated with | θ | N | pairs | Δ⟨T⟩ half-U (paired) | seed noise | Δ⟨T⟩ per-leg (paired) | seed noise | below the noise |\n|---|---|---|---|---|---|---|---|---|\n{rows}\n"
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -171,6 +230,45 @@ mod tests {
         let near = run(2.0, vec![pull(1, -3.9, 2.05)]);
         let s = checks_section(&one, &[("x".into(), near)]);
         assert!(s.contains("| – |") && s.contains("undecided"), "{s}");
+    }
+
+    /// ⟨T⟩ at rest [half-U, per-leg] of θ = 90° after `n` cycles, by seed.
+    fn rests(n: u64, t: &[(u64, [f64; 2])]) -> RunData {
+        let rests = t
+            .iter()
+            .map(|&(seed, t)| crate::analysis::reproduction::RestData {
+                theta: 90.0,
+                seed,
+                cycles: n,
+                t,
+            })
+            .collect();
+        RunData {
+            rests,
+            ..RunData::default()
+        }
+    }
+
+    #[test]
+    fn a_bed_vibrated_another_way_is_paired_at_rest_against_the_seed_noise() {
+        // Seeds of the default 1 apart in both nets (sd 1).
+        let main = rests(10, &[(1, [2.0, 1.0]), (2, [3.0, 2.0]), (3, [4.0, 3.0])]);
+        let near = rests(10, &[(1, [2.2, 1.1]), (2, [3.2, 2.1])]);
+        let s = rest_checks_section(&main, &[("flexible vibration".into(), near)]);
+        assert!(
+            s.contains("| flexible vibration | 90° | 10 | 2 | 0.200 ± 0.000 | 1.000 | 0.100 ± 0.000 | 1.000 | yes |"),
+            "{s}"
+        );
+        // A change beyond the noise in one net is not safe.
+        let far = rests(10, &[(1, [2.2, 2.5]), (2, [3.2, 3.5])]);
+        let s = rest_checks_section(&main, &[("x".into(), far)]);
+        assert!(s.contains("| no |"), "{s}");
+        // N = 0 is the same bed (the vibration has not begun), and no rests is no section.
+        let at0 = rests(0, &[(1, [9.0, 9.0])]);
+        assert_eq!(rest_checks_section(&main, &[("x".into(), at0)]), "");
+        // Seeds the main run lacks pair with nothing.
+        let other = rests(10, &[(7, [1.0, 1.0])]);
+        assert_eq!(rest_checks_section(&main, &[("x".into(), other)]), "");
     }
 
     #[test]

@@ -162,6 +162,9 @@ pub fn write_report(inputs: &ReportInputs, md: &Path) -> anyhow::Result<Vec<(u8,
     let main = measure(&inputs.main)?;
     let has_any = |r: &RunData| !r.beds.is_empty() || !r.pulls.is_empty();
     let mut checks = Vec::new();
+    // The checks that vibrate the beds another way, whose beds at rest differ from the main
+    // run's before any pull.
+    let mut rest_checks = Vec::new();
     for src in &inputs.checks {
         let r = measure(src)?;
         if has_any(&r) {
@@ -172,6 +175,9 @@ pub fn write_report(inputs: &ReportInputs, md: &Path) -> anyhow::Result<Vec<(u8,
             };
             let label =
                 super::reproduction_checks::check_label(&inputs.main.spec, &src.spec, factor);
+            if src.spec.vibration.staple_model != inputs.main.spec.vibration.staple_model {
+                rest_checks.push((label.clone(), r.clone()));
+            }
             checks.push((label, r));
         }
     }
@@ -244,6 +250,10 @@ pub fn write_report(inputs: &ReportInputs, md: &Path) -> anyhow::Result<Vec<(u8,
         );
     }
     s.push_str(&super::reproduction_checks::checks_section(&main, &checks));
+    s.push_str(&super::reproduction_checks::rest_checks_section(
+        &main,
+        &rest_checks,
+    ));
     s.push_str(&size_section(&main, &sizes));
     s.push_str(&super::reproduction_progress::progress_section(&progress));
     s.push_str("## Figures\n\n");
