@@ -87,6 +87,14 @@ impl PullData {
         }
     }
 
+    /// The number of strength values (peaks) up to u/L = `until`.
+    pub fn peaks_until(&self, until: f64) -> f64 {
+        self.strength_at
+            .iter()
+            .filter(|u| **u <= until + 1e-9)
+            .count() as f64
+    }
+
     /// Mean of the pull's tracked ⟨T⟩ (half-U) over u/L in [0, `until`] (NaN without a record).
     pub fn mean_tracked_t_until(&self, until: f64) -> f64 {
         self.mean_tracked_t_between(0.0, until + 1e-9)

@@ -50,14 +50,15 @@ fn seed_sd(pulls: &[&PullData], f: &dyn Fn(&PullData) -> f64) -> f64 {
 }
 
 /// The checks: each labelled run paired with the main run by (θ, seed, N), over the u/L both
-/// reached; a row's verdict is "yes" where both paired changes lie below the seed noise.
+/// reached; a row's verdict is "yes" where the paired changes of ⟨ln F_s⟩ and ⟨T⟩ lie below
+/// the seed noise (the peak count's change is shown beside them).
 pub fn checks_section(main: &RunData, runs: &[(String, RunData)]) -> String {
     let mut s = String::from("## Checks of the protocol: pull speed, staple models\n\n");
     if runs.is_empty() {
         s.push_str("Pending: no pulls of the same beds at other speeds or with other staples yet (`pipelines/reproduce_speed_half.toml`, `reproduce_speed_double.toml`, `reproduce_adaptive.toml`, `reproduce_flexible_vibration.toml`).\n\n");
         return s;
     }
-    s.push_str("The same beds treated another way, paired with the main run's pulls by (θ, seed, N) over the u/L both reached: pulled at other speeds (the quasi-static check: if the default is quasi-static, halving or doubling it changes nothing beyond chance), pulled with adaptive staples (issue 19's shortcut: if it changes nothing beyond chance, the grid may pull that way), vibrated with flexible staples (issue 22: if it changes nothing beyond chance, the rigid vibration the grid uses is safe). Seed noise: the standard deviation over the seeds of the main run's value at that (θ, N), over the same u/L (none with one seed).\n\n| pulled with | θ | N | pairs | up to u/L | Δ⟨ln F_s⟩ (paired) | seed noise of ⟨ln F_s⟩ | Δ⟨T⟩ during the pull (paired) | seed noise of ⟨T⟩ | below the noise |\n|---|---|---|---|---|---|---|---|---|---|\n");
+    s.push_str("The same beds treated another way, paired with the main run's pulls by (θ, seed, N) over the u/L both reached: pulled at other speeds (the quasi-static check: if the default is quasi-static, halving or doubling it changes nothing beyond chance), pulled with adaptive staples (issue 19's shortcut: if it changes nothing beyond chance, the grid may pull that way), vibrated with flexible staples (issue 22: if it changes nothing beyond chance, the rigid vibration the grid uses is safe). Seed noise: the standard deviation over the seeds of the main run's value at that (θ, N), over the same u/L (none with one seed); a row is below the noise when the paired changes of ⟨ln F_s⟩ and ⟨T⟩ both are, in the mean (the number of peaks over the same u/L is shown beside them).\n\n| pulled with | θ | N | pairs | up to u/L | Δ⟨ln F_s⟩ (paired) | seed noise of ⟨ln F_s⟩ | Δ⟨T⟩ during the pull (paired) | seed noise of ⟨T⟩ | Δ peaks (paired) | seed noise of peaks | below the noise |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (label, r) in runs {
         for th in r.thetas() {
             for n in r.cycles_of(th) {
@@ -78,14 +79,21 @@ pub fn checks_section(main: &RunData, runs: &[(String, RunData)]) -> String {
                 };
                 let lnf = |p: &PullData| p.mean_ln_until(until);
                 let t = |p: &PullData| p.mean_tracked_t_until(until);
-                let ((lf_o, lf_m), (t_o, t_m)) = (col(&lnf), col(&t));
-                let (dl, dt) = (
-                    paired_difference_ci95(&lf_o, &lf_m),
-                    paired_difference_ci95(&t_o, &t_m),
-                );
+                let peaks = |p: &PullData| p.peaks_until(until);
+                let paired = |f: &dyn Fn(&PullData) -> f64| {
+                    let (o, m) = col(f);
+                    paired_difference_ci95(&o, &m)
+                };
+                let (dl, dt, dp) = (paired(&lnf), paired(&t), paired(&peaks));
                 // The noise is over every seed of the default at (θ, N), paired or not; one
                 // seed has none to judge by.
-                let (nl, nt) = (seed_sd(&mine, &lnf), seed_sd(&mine, &t));
+                let (nl, nt, np) = (
+                    seed_sd(&mine, &lnf),
+                    seed_sd(&mine, &t),
+                    seed_sd(&mine, &peaks),
+                );
+                // The peak count is shown, not judged: the issues' rules are on ⟨ln F_s⟩ and
+                // ⟨T⟩, and over a short common stretch the count varies by a peak or two.
                 let verdict = if nl.is_nan() || nt.is_nan() {
                     "undecided (the default has under 2 seeds here)"
                 } else if dl.0.abs() < nl && dt.0.abs() < nt {
@@ -102,12 +110,14 @@ pub fn checks_section(main: &RunData, runs: &[(String, RunData)]) -> String {
                 };
                 let _ = writeln!(
                     s,
-                    "| {label} | {th}° | {n} | {} | {until:.2} | {} | {} | {} | {} | {verdict} |",
+                    "| {label} | {th}° | {n} | {} | {until:.2} | {} | {} | {} | {} | {} | {} | {verdict} |",
                     pairs.len(),
                     pm(dl),
                     noise(nl),
                     pm(dt),
                     noise(nt),
+                    pm(dp),
+                    noise(np),
                 );
             }
         }
@@ -225,6 +235,26 @@ mod tests {
                 .trim_end()
                 .ends_with("| no |")
         );
+        // The peak count's change is shown beside them, with its own seed noise.
+        let with_peaks = |seed, ln_f: f64, t, k: usize| PullData {
+            strengths: vec![ln_f.exp(); k],
+            strength_at: (0..k).map(|i| 0.1 * (i + 1) as f64).collect(),
+            ..pull(seed, ln_f, t)
+        };
+        let main = run(
+            1.0,
+            vec![
+                with_peaks(1, -4.0, 2.0, 2),
+                with_peaks(2, -3.0, 2.5, 3),
+                with_peaks(3, -5.0, 1.5, 4),
+            ],
+        );
+        let more = run(
+            2.0,
+            vec![with_peaks(1, -3.9, 2.05, 5), with_peaks(2, -2.9, 2.55, 6)],
+        );
+        let s = checks_section(&main, &[("x".into(), more)]);
+        assert!(s.contains("| 3.000 ± 0.000 | 1.000 | yes |"), "{s}");
         // One seed of the default has no noise to judge by.
         let one = run(1.0, vec![pull(1, -4.0, 2.0)]);
         let near = run(2.0, vec![pull(1, -3.9, 2.05)]);
