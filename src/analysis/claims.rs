@@ -97,16 +97,21 @@ pub(super) fn angles(run: &RunData) -> Option<(f64, f64)> {
     (t.contains(&20.0) && t.contains(&90.0)).then_some((20.0, 90.0))
 }
 
-/// The N with pulls of both angles, ascending.
+/// The N with pulls of at least 2 seeds of each angle, ascending: one seed has no interval,
+/// and a claim judged on it would be decided by that bundle alone.
 pub(super) fn common_cycles(run: &RunData) -> Vec<u64> {
-    let a = run.cycles_of(20.0);
     run.cycles_of(90.0)
         .into_iter()
-        .filter(|n| a.contains(n))
+        .filter(|&n| {
+            [20.0, 90.0]
+                .iter()
+                .all(|&th| run.pulls_at(th, n).len() >= 2)
+        })
         .collect()
 }
 
-/// The largest N with pulls of both angles, if the run also has both at N = 0.
+/// The largest N with pulls of at least 2 seeds of both angles, if the run also has them at
+/// N = 0.
 pub(super) fn vibrated_end(run: &RunData) -> Option<u64> {
     let ns = common_cycles(run);
     match (ns.first(), ns.last()) {
@@ -198,7 +203,7 @@ pub fn crossover(run: &RunData) -> Claim {
             2,
             TITLE,
             PAPER,
-            "pulls of both angles at N = 0 and at least two vibrated N",
+            "pulls of at least 2 seeds of both angles at N = 0 and at two vibrated N",
         );
     }
     let mut m = String::from(
@@ -529,7 +534,7 @@ pub fn entanglement_during_pull(run: &RunData) -> Claim {
             6,
             TITLE,
             PAPER,
-            "pulls of both angles at N = 0 and a vibrated N",
+            "pulls of at least 2 seeds of both angles at N = 0 and at a vibrated N",
         );
     };
     let mut m = String::from(

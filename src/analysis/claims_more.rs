@@ -2,7 +2,7 @@
 //! six and the shared rules are in `claims.rs`.
 
 use super::claims::{
-    Claim, Verdict, above, angles, below, common_cycles, finite, paired, pending, pm, vibrated_end,
+    Claim, Verdict, above, below, common_cycles, finite, paired, pending, pm, vibrated_end,
 };
 use super::reproduction::RunData;
 use crate::model_study::{difference_ci95, mean_ci95, paired_difference_ci95};
@@ -30,13 +30,13 @@ pub fn rates(run: &RunData) -> Claim {
     const TITLE: &str = "At steady state entanglement and disentanglement balance, both active";
     const PAPER: &str = "Fig. 11a: the net rate falls to zero at steady state (from about 3,000 cycles) as the balance of entanglement and disentanglement rates that both remain significant; slightly higher activity in θ = 90° bundles. Fig. 11b (N = 5,000, during the pull): both rates remain high at steady state, and are much higher for θ = 20° for u/L ~ 1 to 2.5.";
     let ns = common_cycles(run);
-    if angles(run).is_none() || run.vibrations.iter().all(|v| v.kept.len() < 2) || ns.len() < 2 {
-        return pending(
-            7,
-            TITLE,
-            PAPER,
-            "vibration records of both angles and vibrated pulls",
-        );
+    let has = |th: f64| {
+        run.vibrations
+            .iter()
+            .any(|v| v.theta == th && v.kept.len() >= 2)
+    };
+    if !(has(20.0) && has(90.0)) {
+        return pending(7, TITLE, PAPER, "vibration records of both angles");
     }
     let mut m = String::from(
         "Vibration: rates per staple per cycle over the window between the last two kept N (half-U nets, every cycle).\n\n| θ | window | formed | lost | net (formed − lost) |\n|---|---|---|---|---|\n",
@@ -64,37 +64,47 @@ pub fn rates(run: &RunData) -> Claim {
         );
     }
     let more90 = difference_ci95(&activity[1], &activity[0]);
-    let last = *ns.last().unwrap();
-    let pull_activity = |th: f64| -> Vec<f64> {
-        finite(
-            run.pulls_at(th, last)
-                .iter()
-                .map(|p| {
-                    let r = p.track.rates_over(0.5 * p.reach(), p.reach());
-                    0.5 * (r.formed + r.lost)
-                })
-                .collect(),
-        )
-    };
-    let (p20, p90) = (pull_activity(20.0), pull_activity(90.0));
-    let pull_diff = difference_ci95(&p20, &p90);
-    let reach = run
-        .pulls
-        .iter()
-        .map(|p| p.reach())
-        .fold(f64::INFINITY, f64::min);
     let _ = writeln!(
         m,
-        "\nActivity ½(formed + lost) per cycle, θ = 90° − θ = 20°: {} (Welch; the paper: slightly above 0).\n\nDuring the pull from N = {last}, over the second half of the pull (u/L {:.2}–{:.2}; the paper's u/L ~ 1–2.5 of a pull to 3), ½(formed + lost) per unit u/L: θ = 20° {}, θ = 90° {}, difference {} (the paper: θ = 20° much higher).",
-        pm(more90),
-        0.5 * reach,
-        reach,
-        pm(mean_ci95(&p20)),
-        pm(mean_ci95(&p90)),
-        pm(pull_diff)
+        "\nActivity ½(formed + lost) per cycle, θ = 90° − θ = 20°: {} (Welch; the paper: slightly above 0).",
+        pm(more90)
     );
+    // The pull's part needs a vibrated N with at least 2 seeds of each angle.
+    let late20 = match ns.last() {
+        Some(&last) if last > 0 => {
+            let pull_activity = |th: f64| -> Vec<f64> {
+                finite(
+                    run.pulls_at(th, last)
+                        .iter()
+                        .map(|p| {
+                            let r = p.track.rates_over(0.5 * p.reach(), p.reach());
+                            0.5 * (r.formed + r.lost)
+                        })
+                        .collect(),
+                )
+            };
+            let (p20, p90) = (pull_activity(20.0), pull_activity(90.0));
+            let pull_diff = difference_ci95(&p20, &p90);
+            let reach = run
+                .pulls
+                .iter()
+                .map(|p| p.reach())
+                .fold(f64::INFINITY, f64::min);
+            let _ = writeln!(
+                m,
+                "\nDuring the pull from N = {last}, over the second half of the pull (u/L {:.2}–{:.2}; the paper's u/L ~ 1–2.5 of a pull to 3), ½(formed + lost) per unit u/L: θ = 20° {}, θ = 90° {}, difference {} (the paper: θ = 20° much higher).",
+                0.5 * reach,
+                reach,
+                pm(mean_ci95(&p20)),
+                pm(mean_ci95(&p90)),
+                pm(pull_diff)
+            );
+            Some(pull_diff.0 > 0.0)
+        }
+        _ => None,
+    };
     let k = ok.iter().filter(|b| **b).count();
-    let verdict = if k == 2 && more90.0 > 0.0 && pull_diff.0 > 0.0 {
+    let verdict = if k == 2 && more90.0 > 0.0 && late20 == Some(true) {
         Verdict::Reproduced
     } else if k > 0 {
         Verdict::Partly
@@ -104,7 +114,10 @@ pub fn rates(run: &RunData) -> Claim {
     let reason = format!(
         "balanced (net within its interval of 0, or under 10 % of the formed rate) and active (formed rate resolved above 0) for {k} of 2 angles; θ = 90° more active in vibration: {}; θ = 20° more active late in the pull: {}",
         more90.0 > 0.0,
-        pull_diff.0 > 0.0
+        late20.map_or(
+            "pending (needs pulls of at least 2 seeds of both angles at a vibrated N)".to_string(),
+            |b| b.to_string()
+        )
     );
     Claim {
         number: 7,
@@ -147,7 +160,7 @@ pub fn force_chains(run: &RunData) -> Claim {
             8,
             TITLE,
             PAPER,
-            "pulls of both angles at N = 0 and a vibrated N",
+            "pulls of at least 2 seeds of both angles at N = 0 and at a vibrated N",
         );
     };
     let vals = |v: &[(u64, f64)]| v.iter().map(|x| x.1).collect::<Vec<f64>>();

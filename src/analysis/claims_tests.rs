@@ -217,6 +217,33 @@ fn steady_rates_balance_and_an_unconfined_bundle_that_spreads_disentangles() {
     // Balanced and active for both, θ = 90° more active; the pulls' rates are equal (0.5 per
     // 0.05 u/L for both angles), so θ = 20° is not more active late in the pull.
     assert_eq!(c7.verdict, Verdict::Partly, "{}", c7.reason);
+    assert!(
+        c7.reason.ends_with("late in the pull: false"),
+        "{}",
+        c7.reason
+    );
+    // With one seed of θ = 20° at every vibrated N, no pull decides anything: the claims on
+    // vibrated pulls wait, and claim 7 is judged on its vibration records alone.
+    let mut one = r.clone();
+    one.pulls
+        .retain(|p| p.cycles == 0 || p.theta == 90.0 || p.seed == 1);
+    for c in [
+        claims::crossover(&one),
+        claims::entanglement_during_pull(&one),
+        claims_more::force_chains(&one),
+    ] {
+        assert_eq!(
+            c.verdict,
+            Verdict::Pending,
+            "claim {}: {}",
+            c.number,
+            c.reason
+        );
+        assert!(c.reason.contains("at least 2 seeds"), "{}", c.reason);
+    }
+    let c7 = claims_more::rates(&one);
+    assert_eq!(c7.verdict, Verdict::Partly, "{}", c7.reason);
+    assert!(c7.reason.ends_with("late in the pull: pending (needs pulls of at least 2 seeds of both angles at a vibrated N)"), "{}", c7.reason);
     for seed in 1..=3u64 {
         let p = |cycles, t, footprint| UnconfinedPoint {
             cycles,
