@@ -168,7 +168,8 @@ pub fn write_report(inputs: &ReportInputs, md: &Path) -> anyhow::Result<Vec<(u8,
     for src in &inputs.checks {
         let r = measure(src)?;
         if has_any(&r) {
-            let factor = if main.pull_speed > 0.0 {
+            // A check with no finished pull yet (beds at rest only) has no speed to compare.
+            let factor = if main.pull_speed > 0.0 && r.pull_speed > 0.0 {
                 r.pull_speed / main.pull_speed
             } else {
                 f64::NAN
