@@ -79,7 +79,7 @@ pub fn render_run(dir: &Path, out: &Path) -> Result<Vec<PathBuf>, RenderError> {
 /// first) to `out_png`, titled `title`.
 pub fn render_force_chain(state: &Path, title: &str, out_png: &Path) -> anyhow::Result<()> {
     let (sidecar, _, _) = super::write_state_view(state, true)?;
-    let mode_title = [
+    let args = [
         "--state".as_ref(),
         sidecar.as_os_str(),
         "--mode".as_ref(),
@@ -88,6 +88,6 @@ pub fn render_force_chain(state: &Path, title: &str, out_png: &Path) -> anyhow::
         title.as_ref(),
         out_png.as_os_str(),
     ];
-    run_script(&mode_title)?;
+    run_script(&args)?;
     Ok(())
 }
