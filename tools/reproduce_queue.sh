@@ -16,7 +16,8 @@
 # (the costliest check: 2x a default pull's time); then the main grid's other pulls from the
 # largest N down. Jobs done already, or measured in the committed digests and needed by no
 # job still to run, return at once when their turn comes, and a job whose input is not
-# stored yet comes round again (exit 4); the finite-size runs are left to `make reproduce`.
+# stored yet comes round again (exit 4); the finite-size runs (50 and 300 staples before the
+# main grid's other pulls, 1,000 after them) close it.
 set -u
 R=$(realpath -m "${1:-../runs}")
 M="pipelines/reproduce.toml $R/reproduce"
@@ -75,8 +76,23 @@ for s in 1 2 3; do echo "$M theta090.0_seed$s/unconfined"; done
 for s in 1 2 3; do
   for n in 0 100; do echo "$H theta090.0_seed$s/pull_N$n"; done
 done
+# The finite-size check (pipelines/reproduce_size*.toml): the beds as pluviated, the pulls
+# at N = 0 and the beds at rest after N = 100; 50 and 300 staples here (a 300-staple pull to
+# u/L = 0.4 costs about a main pull), 1,000 (flexible pluviation ~1 h a bed, its pull only the
+# rods' insertion) after the main grid.
+size() {
+  local z="pipelines/reproduce_size$1.toml $R/reproduce_size$1"
+  for s in 1 2 3; do
+    for t in 090.0 020.0; do
+      for j in pluviation pull_N0 vibration@100 pull_N100@rest; do echo "$z theta${t}_seed$s/$j"; done
+    done
+  done
+}
+size 50
+size 300
 for n in 5000 1000 300 10; do
   for s in 1 2 3; do
     for t in 020.0 090.0; do echo "$M theta${t}_seed$s/pull_N$n"; done
   done
 done
+size 1000
