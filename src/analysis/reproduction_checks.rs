@@ -51,14 +51,14 @@ fn seed_sd(pulls: &[&PullData], f: &dyn Fn(&PullData) -> f64) -> f64 {
 
 /// The checks: each labelled run paired with the main run by (θ, seed, N), over the u/L both
 /// reached; a row's verdict is "yes" where the paired changes of ⟨ln F_s⟩ and ⟨T⟩ lie below
-/// the seed noise (the peak count's change is shown beside them).
+/// the seed noise (the peak count's change is shown beside them), provisional on 2 seeds.
 pub fn checks_section(main: &RunData, runs: &[(String, RunData)]) -> String {
     let mut s = String::from("## Checks of the protocol: pull speed, staple models\n\n");
     if runs.is_empty() {
         s.push_str("Pending: no pulls of the same beds at other speeds or with other staples yet (`pipelines/reproduce_speed_half.toml`, `reproduce_speed_double.toml`, `reproduce_adaptive.toml`, `reproduce_flexible_vibration.toml`).\n\n");
         return s;
     }
-    s.push_str("The same beds treated another way, paired with the main run's pulls by (θ, seed, N) over the u/L both reached: pulled at other speeds (the quasi-static check: if the default is quasi-static, halving or doubling it changes nothing beyond chance), pulled with adaptive staples (issue 19's shortcut: if it changes nothing beyond chance, the grid may pull that way), vibrated with flexible staples (issue 22: if it changes nothing beyond chance, the rigid vibration the grid uses is safe). Seed noise: the standard deviation over the seeds of the main run's value at that (θ, N), over the same u/L (none with one seed); a row is below the noise when the paired changes of ⟨ln F_s⟩ and ⟨T⟩ both are, in the mean (the number of peaks over the same u/L is shown beside them).\n\n| pulled with | θ | N | pairs | up to u/L | Δ⟨ln F_s⟩ (paired) | seed noise of ⟨ln F_s⟩ | Δ⟨T⟩ during the pull (paired) | seed noise of ⟨T⟩ | Δ peaks (paired) | seed noise of peaks | below the noise |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    s.push_str("The same beds treated another way, paired with the main run's pulls by (θ, seed, N) over the u/L both reached: pulled at other speeds (the quasi-static check: if the default is quasi-static, halving or doubling it changes nothing beyond chance), pulled with adaptive staples (issue 19's shortcut: if it changes nothing beyond chance, the grid may pull that way), vibrated with flexible staples (issue 22: if it changes nothing beyond chance, the rigid vibration the grid uses is safe). Seed noise: the standard deviation over the seeds of the main run's value at that (θ, N), over the same u/L (none with one seed); a row is below the noise when the paired changes of ⟨ln F_s⟩ and ⟨T⟩ both are, in the mean (the number of peaks over the same u/L is shown beside them); provisional where the noise is of 2 seeds, which one more seed can move several-fold.\n\n| pulled with | θ | N | pairs | up to u/L | Δ⟨ln F_s⟩ (paired) | seed noise of ⟨ln F_s⟩ | Δ⟨T⟩ during the pull (paired) | seed noise of ⟨T⟩ | Δ peaks (paired) | seed noise of peaks | below the noise |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (label, r) in runs {
         for th in r.thetas() {
             for n in r.cycles_of(th) {
@@ -94,13 +94,9 @@ pub fn checks_section(main: &RunData, runs: &[(String, RunData)]) -> String {
                 );
                 // The peak count is shown, not judged: the issues' rules are on ⟨ln F_s⟩ and
                 // ⟨T⟩, and over a short common stretch the count varies by a peak or two.
-                let verdict = if nl.is_nan() || nt.is_nan() {
-                    "undecided (the default has under 2 seeds here)"
-                } else if dl.0.abs() < nl && dt.0.abs() < nt {
-                    "yes"
-                } else {
-                    "no"
-                };
+                let below =
+                    (!nl.is_nan() && !nt.is_nan()).then(|| dl.0.abs() < nl && dt.0.abs() < nt);
+                let verdict = verdict(below, mine.len());
                 let noise = |x: f64| {
                     if x.is_nan() {
                         "–".to_string()
@@ -163,11 +159,7 @@ pub fn rest_checks_section(main: &RunData, runs: &[(String, RunData)]) -> String
                 if pairs == 0 {
                     continue;
                 }
-                let verdict = match below {
-                    Some(true) => "yes",
-                    Some(false) => "no",
-                    None => "undecided (the default has under 2 seeds here)",
-                };
+                let verdict = verdict(below, t_rest(main, th, n, 0).len());
                 let _ = writeln!(
                     rows,
                     "| {label} | {th}° | {n} | {pairs} | {} | {verdict} |",
@@ -182,6 +174,19 @@ pub fn rest_checks_section(main: &RunData, runs: &[(String, RunData)]) -> String
     format!(
         "The beds at rest after N cycles vibrated another way, before any pull (each pull's u/L = 0 snapshot, the pull finished or not: `CHAIN/pull_NX@rest` jobs), paired with the main run's by (θ, seed, N): issue 22's question whether the rigid vibration changes ⟨T⟩. Seed noise: the standard deviation over the main run's seeds at that (θ, N).\n\n| vibrated with | θ | N | pairs | Δ⟨T⟩ half-U (paired) | seed noise | Δ⟨T⟩ per-leg (paired) | seed noise | below the noise |\n|---|---|---|---|---|---|---|---|---|\n{rows}\n"
     )
+}
+
+/// A row's verdict from whether its paired changes lie below the seed noise (None: no noise),
+/// provisional where that noise is of 2 seeds only: one more seed can move it several-fold
+/// (the adaptive check at θ = 90°, N = 100 went from 0.044 to 0.54 with the third).
+fn verdict(below: Option<bool>, seeds: usize) -> &'static str {
+    match (below, seeds) {
+        (None, _) => "undecided (the default has under 2 seeds here)",
+        (Some(true), 2) => "yes (provisional: the noise of 2 seeds)",
+        (Some(false), 2) => "no (provisional: the noise of 2 seeds)",
+        (Some(true), _) => "yes",
+        (Some(false), _) => "no",
+    }
 }
 
 #[cfg(test)]
@@ -255,6 +260,14 @@ mod tests {
         );
         let s = checks_section(&main, &[("x".into(), more)]);
         assert!(s.contains("| 3.000 ± 0.000 | 1.000 | yes |"), "{s}");
+        // Two seeds of the default give a noise, but a provisional one.
+        let two = run(1.0, vec![pull(1, -4.0, 2.0), pull(2, -3.0, 2.5)]);
+        let near = run(2.0, vec![pull(1, -3.9, 2.05)]);
+        let s = checks_section(&two, &[("x".into(), near)]);
+        assert!(
+            s.contains("| yes (provisional: the noise of 2 seeds) |"),
+            "{s}"
+        );
         // One seed of the default has no noise to judge by.
         let one = run(1.0, vec![pull(1, -4.0, 2.0)]);
         let near = run(2.0, vec![pull(1, -3.9, 2.05)]);
