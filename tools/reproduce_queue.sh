@@ -11,8 +11,9 @@
 # rest after N = 10, 300 and 1,000 (a pull's first minutes, to its u/L = 0 snapshot: ⟨T⟩
 # against N, claims 4 and 5, before the pulls); then the pulls at N = 100 with their checks;
 # the same beds vibrated with flexible staples (issue 22's check of the rigid vibration: their
-# beds at rest after N = 10 first, then to N = 100 and pulled to u/L = 0.4); the vibrations to
-# their end and the beds at rest after them; the unconfined vibrations; the half-speed pulls
+# beds at rest after N = 10 first, then to N = 100 and pulled to u/L = 0.4, their pulls at
+# N = 10 after the main run's); the vibrations to their end and the beds at rest after them;
+# the unconfined vibrations; the half-speed pulls
 # (the costliest check: 2x a default pull's time); then the main grid's other pulls from the
 # largest N down. Jobs done already, or measured in the committed digests and needed by no
 # job still to run, return at once when their turn comes, and a job whose input is not
@@ -63,7 +64,7 @@ done
 for s in 1 2 3; do
   for t in 020.0 090.0; do
     echo "$V theta${t}_seed$s/vibration"
-    for n in 10 100; do echo "$V theta${t}_seed$s/pull_N$n"; done
+    echo "$V theta${t}_seed$s/pull_N100"
   done
 done
 for s in 1 2 3; do
@@ -94,5 +95,9 @@ for n in 5000 1000 300 10; do
   for s in 1 2 3; do
     for t in 020.0 090.0; do echo "$M theta${t}_seed$s/pull_N$n"; done
   done
+done
+# The flexible vibration's pulls at N = 10 pair with the main run's, which come just above.
+for s in 1 2 3; do
+  for t in 020.0 090.0; do echo "$V theta${t}_seed$s/pull_N10"; done
 done
 size 1000
