@@ -1,8 +1,9 @@
-//! Claims 7–9 of the reproduction report (rates, force chains, unconfined vibration); the first
-//! six and the shared rules are in `claims.rs`.
+//! Claims 6–9 of the reproduction report (⟨T⟩ during the pull, rates, force chains, unconfined
+//! vibration); the first five and the shared rules are in `claims.rs`.
 
 use super::claims::{
-    Claim, Verdict, above, below, common_cycles, finite, paired, pending, pm, vibrated_end,
+    Claim, Verdict, above, below, common_cycles, finite, paired, pending, pm, short_of_paper,
+    vibrated_end,
 };
 use super::reproduction::RunData;
 use crate::model_study::{difference_ci95, mean_ci95, paired_difference_ci95};
@@ -218,8 +219,11 @@ pub fn force_chains(run: &RunData) -> Claim {
         _ => Verdict::Partly,
     };
     let reason = format!(
-        "θ = 90° more homogeneous at N = 0: {}; denser after vibration for both angles: {} (means); θ = 20° neck load ratio at N = {last} resolved above 1 and above θ = 90°'s: {}",
-        parts[0], parts[1], parts[2]
+        "θ = 90° more homogeneous at N = 0: {}; denser after vibration for both angles: {} (means); θ = 20° neck load ratio at N = {last} resolved above 1 and above θ = 90°'s: {}{}",
+        parts[0],
+        parts[1],
+        parts[2],
+        short_of_paper(last)
     );
     Claim {
         number: 8,
@@ -297,6 +301,102 @@ pub fn unconfined(run: &RunData) -> Claim {
     );
     Claim {
         number: 9,
+        title: TITLE,
+        paper: PAPER,
+        measured: m,
+        verdict,
+        reason,
+    }
+}
+
+/// Fraction of rises between consecutive means of ⟨T⟩ over windows of `width` u/L of the
+/// pull's record (pooled over the pulls given), and the paired rise from the first to the last
+/// snapshot.
+fn pull_rise(pulls: &[&super::reproduction::PullData], width: f64) -> (f64, (f64, f64)) {
+    let (mut ups, mut steps) = (0usize, 0usize);
+    for p in pulls {
+        let windows = (p.reach() / width).floor() as usize;
+        let mean = |w: usize| p.mean_tracked_t_between(w as f64 * width, (w + 1) as f64 * width);
+        for w in 1..windows {
+            steps += 1;
+            ups += (mean(w) > mean(w - 1)) as usize;
+        }
+    }
+    let (a, b): (Vec<f64>, Vec<f64>) = pulls
+        .iter()
+        .filter_map(|p| Some((p.snapshots.last()?.1[0], p.t_at(0.0)?[0])))
+        .unzip();
+    (
+        ups as f64 / steps.max(1) as f64,
+        paired_difference_ci95(&a, &b),
+    )
+}
+
+/// Claim 6: during the pull, ⟨T⟩ of non-vibrated bundles rises monotonically; vibrated bundles
+/// converge to ~2.7 per staple for both θ.
+pub fn entanglement_during_pull(run: &RunData) -> Claim {
+    const TITLE: &str = "During the pull ⟨T⟩ rises (N = 0) or converges to ~2.7 (vibrated)";
+    const PAPER: &str = "Fig. 10d: for non-vibrated bundles ⟨T⟩ starts low and increases monotonically with deformation; for N = 5,000 the trend is non-monotonic but ⟨T⟩ converges to about 2.7 entanglements per staple for both θ = 20° and θ = 90°.";
+    let Some(last) = vibrated_end(run) else {
+        return pending(
+            6,
+            TITLE,
+            PAPER,
+            "pulls of at least 2 seeds of both angles at N = 0 and at a vibrated N",
+        );
+    };
+    let mut m = String::from(
+        "| θ | N = 0: rising 0.2 u/L windows | N = 0: ⟨T⟩ end − start (paired) | vibrated: ⟨T⟩ at the end, half-U | per-leg |\n|---|---|---|---|---|\n",
+    );
+    let mut rise_ok = Vec::new();
+    let mut ends = Vec::new();
+    for th in [20.0, 90.0] {
+        let (frac, d) = pull_rise(&run.pulls_at(th, 0), 0.2);
+        let end = |k: usize| {
+            finite(
+                run.pulls_at(th, last)
+                    .iter()
+                    .filter_map(|p| Some(p.snapshots.last()?.1[k]))
+                    .collect(),
+            )
+        };
+        let _ = writeln!(
+            m,
+            "| {th}° | {:.0} % | {} | {} | {} |",
+            100.0 * frac,
+            pm(d),
+            pm(mean_ci95(&end(0))),
+            pm(mean_ci95(&end(1)))
+        );
+        rise_ok.push(above(d) && frac >= 0.75);
+        ends.push(end(0));
+    }
+    let reach = run
+        .pulls
+        .iter()
+        .map(|p| p.reach())
+        .fold(f64::INFINITY, f64::min);
+    let conv = difference_ci95(&ends[0], &ends[1]);
+    let _ = writeln!(
+        m,
+        "\nVibrated (N = {last}) at the end of the pull (u/L = {reach:.2}): θ = 20° − θ = 90° = {} (Welch; the paper: both ≈ 2.7).",
+        pm(conv)
+    );
+    let converge = conv.1.is_finite() && conv.0.abs() <= conv.1;
+    let k = rise_ok.iter().filter(|r| **r).count();
+    let verdict = if k == 2 && converge {
+        Verdict::Reproduced
+    } else if k > 0 || converge {
+        Verdict::Partly
+    } else {
+        Verdict::Not
+    };
+    let reason = format!(
+        "N = 0 rises (resolved, and in at least 75 % of consecutive 0.2 u/L windows) for {k} of 2 angles; vibrated bundles end at a common ⟨T⟩ (interval of the difference includes 0): {converge}{}",
+        short_of_paper(last)
+    );
+    Claim {
+        number: 6,
         title: TITLE,
         paper: PAPER,
         measured: m,

@@ -166,7 +166,7 @@ fn missing_runs_are_pending_not_guessed() {
         claims::lognormal_best(&empty),
         claims::entanglement_vs_cycles(&empty),
         claims::entanglement_growth(&empty),
-        claims::entanglement_during_pull(&empty),
+        claims_more::entanglement_during_pull(&empty),
         claims_more::rates(&empty),
         claims_more::force_chains(&empty),
         claims_more::unconfined(&empty),
@@ -188,8 +188,13 @@ fn growth_matching_the_paper_and_a_rising_pull_are_reproduced() {
     assert_eq!(c5.verdict, Verdict::Reproduced, "{}", c5.reason);
     // Every pull rises by 0.5 over u/L 0–1 (N = 0 rises; the vibrated ones end apart: 6.5
     // against 3.1), so the pull claim holds only in part.
-    let c6 = claims::entanglement_during_pull(&r);
+    let c6 = claims_more::entanglement_during_pull(&r);
     assert_eq!(c6.verdict, Verdict::Partly, "{}", c6.reason);
+    // Judged at N = 1,000, short of the paper's 5,000: the reason says so.
+    assert!(c6.reason.ends_with("judged at N = 1000, the largest N pulled so far (the paper's: 5,000), so larger N may change it"), "{}", c6.reason);
+    let c8 = claims_more::force_chains(&r);
+    assert!(c8.reason.contains("judged at N = 1000"), "{}", c8.reason);
+    assert_eq!(claims::short_of_paper(5000), "");
 }
 
 #[test]
@@ -229,7 +234,7 @@ fn steady_rates_balance_and_an_unconfined_bundle_that_spreads_disentangles() {
         .retain(|p| p.cycles == 0 || p.theta == 90.0 || p.seed == 1);
     for c in [
         claims::crossover(&one),
-        claims::entanglement_during_pull(&one),
+        claims_more::entanglement_during_pull(&one),
         claims_more::force_chains(&one),
     ] {
         assert_eq!(
@@ -295,7 +300,11 @@ fn force_chains_and_a_loaded_neck_are_judged_on_each_part() {
     shape(&mut r, 0.9);
     let c8 = claims_more::force_chains(&r);
     assert_eq!(c8.verdict, Verdict::Partly, "{}", c8.reason);
-    assert!(c8.reason.ends_with("θ = 90°'s: false"), "{}", c8.reason);
+    assert!(
+        c8.reason.contains("θ = 90°'s: false; judged"),
+        "{}",
+        c8.reason
+    );
 }
 
 #[test]

@@ -31,7 +31,7 @@ pub fn all_claims(run: &RunData) -> Vec<Claim> {
         a::lognormal_best(run),
         a::entanglement_vs_cycles(run),
         a::entanglement_growth(run),
-        a::entanglement_during_pull(run),
+        b::entanglement_during_pull(run),
         b::rates(run),
         b::force_chains(run),
         b::unconfined(run),
