@@ -119,7 +119,7 @@ stability: build
 sweep: build pyenv
 	TANGLE_PYTHON=$(CURDIR)/.venv/bin/python $(TANGLE) run pipelines/quick.toml
 
-## make paper: the paper's grid (rigid pluviation, flexible vibration, adaptive pulls: cluster-scale; resumable).
+## make paper: the paper's grid (flexible pluviation and vibration, adaptive pulls: cluster-scale; resumable).
 paper: build pyenv
 	TANGLE_PYTHON=$(CURDIR)/.venv/bin/python $(TANGLE) run pipelines/paper.toml
 
