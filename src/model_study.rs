@@ -9,7 +9,7 @@
 use crate::Model;
 use crate::World;
 use crate::analysis::entanglement::mean_entanglement;
-use crate::analysis::peaks::find_peaks;
+use crate::analysis::peaks::{PeakRule, pull_max_force};
 use crate::analysis::report::PEAK_DROP;
 use crate::pipeline::spec::PipelineSpec;
 use crate::rigid::StapleModel;
@@ -99,11 +99,15 @@ pub fn run_chain(
         seed,
         packing_fraction: packing,
         mean_t: sink.mean_t,
-        strengths: find_peaks(&force, PEAK_DROP)
-            .iter()
-            .map(|p| p.force)
-            .collect(),
-        peak_force: force.iter().copied().fold(0.0, f64::max),
+        strengths: PeakRule {
+            drop: PEAK_DROP,
+            ..PeakRule::default()
+        }
+        .find_in_pull(&force)
+        .iter()
+        .map(|p| p.force)
+        .collect(),
+        peak_force: pull_max_force(&force),
         wall_s: [done[0].wall_s, done[1].wall_s, done[2].wall_s],
         steps: [done[0].steps, done[1].steps, done[2].steps],
         max_bond_strain: world.max_bond_strain,

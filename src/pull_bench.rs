@@ -171,7 +171,7 @@ pub fn time_pull(
         dt: world.dt,
         steps_per_unit: (last.2 - first.2) as f64 / span,
         wall_per_unit: last.0.duration_since(first.0).as_secs_f64() / span,
-        max_force: rec.force.iter().copied().fold(0.0, f64::max),
+        max_force: crate::analysis::peaks::pull_max_force(&rec.force),
         max_bond_strain: world.max_bond_strain,
         mean_force: mean(&rec.force),
         mean_internal_kinetic: mean(&internal),

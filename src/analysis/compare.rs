@@ -97,7 +97,7 @@ fn measure_pull(path: &Path, o: &AnalysisOptions, out: &mut Measured) -> anyhow:
         anyhow::bail!("{}: a pull state without its force series", path.display());
     };
     let strengths: Vec<f64> = peak_rule(&s, o)
-        .find(force)
+        .find_in_pull(force)
         .iter()
         .map(|p| p.force)
         .collect();
@@ -110,7 +110,7 @@ fn measure_pull(path: &Path, o: &AnalysisOptions, out: &mut Measured) -> anyhow:
     let values = [
         mean_ln,
         strengths.len() as f64,
-        1e3 * force.iter().copied().fold(0.0, f64::max),
+        1e3 * super::peaks::pull_max_force(force),
         end,
     ];
     let v = out.entry(key(&s)).or_default();

@@ -22,6 +22,7 @@ pub mod report;
 pub mod reproduction;
 pub mod reproduction_checks;
 pub mod reproduction_digest;
+pub mod reproduction_digest_upgrade;
 pub mod reproduction_figures;
 pub mod reproduction_progress;
 pub mod reproduction_report;

@@ -16,7 +16,9 @@
 //! A rise at the end without a drop is not a peak. The minimum of a peak is the lowest force
 //! between it and the next peak (or the end). The samples should be the mean force over each
 //! sampling interval, as the pull records them ([`crate::stage::PullRecord::force`]), not
-//! instantaneous values.
+//! instantaneous values. A pull's first sample is an instant (no interval before it): the
+//! pull's curves go through [`PeakRule::find_in_pull`] and [`pull_max_force`], which start at
+//! its second.
 
 /// One detected peak and the minimum that follows it.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -128,6 +130,44 @@ impl PeakRule {
             })
             .collect()
     }
+}
+
+/// Samples at the start of a pull's force record that are instants, not interval means
+/// ([`crate::stage::PullRecord::force`]): one rattle of a contact there was once a pull's
+/// largest force and first strength value, and raised its floor sevenfold.
+pub const PULL_INSTANT_SAMPLES: usize = 1;
+
+/// The samples of a pull's force record that are interval means (all of them when the record
+/// has only its first).
+fn interval_samples(force: &[f64]) -> (usize, &[f64]) {
+    if force.len() > PULL_INSTANT_SAMPLES {
+        (PULL_INSTANT_SAMPLES, &force[PULL_INSTANT_SAMPLES..])
+    } else {
+        (0, force)
+    }
+}
+
+impl PeakRule {
+    /// The peaks of a pull's force record (floor and detection over its interval means, from
+    /// the second sample on), with indices into the whole record.
+    pub fn find_in_pull(&self, force: &[f64]) -> Vec<Peak> {
+        let (skip, means) = interval_samples(force);
+        let mut peaks = self.find(means);
+        for p in &mut peaks {
+            p.index += skip;
+        }
+        peaks
+    }
+}
+
+/// The largest force of a pull's record, N, over its interval means (as the pull's own
+/// `max_force_sample`); 0 for an empty record.
+pub fn pull_max_force(force: &[f64]) -> f64 {
+    interval_samples(force)
+        .1
+        .iter()
+        .copied()
+        .fold(0.0, f64::max)
 }
 
 /// Peaks of `force` with relative drop `drop` and the default floor fraction (no absolute
@@ -275,6 +315,23 @@ mod tests {
         let p = rule.find(&f);
         assert_eq!(p.len(), 1);
         assert_eq!(p[0].force, 2.0);
+    }
+
+    #[test]
+    fn a_pulls_first_sample_is_neither_a_peak_nor_the_maximum_nor_the_floor() {
+        // The instant at u/L = 0 rattles to 30× the curve; over the whole record it would be
+        // the only peak, its floor (5 % of 30) hiding both real teeth.
+        let f = [30.0, 0.4, 1.0, 0.5, 0.45, 1.1, 0.6];
+        assert_eq!(PeakRule::default().find(&f).len(), 1);
+        let p = PeakRule::default().find_in_pull(&f);
+        assert_eq!(
+            p.iter().map(|p| (p.index, p.force)).collect::<Vec<_>>(),
+            vec![(2, 1.0), (5, 1.1)]
+        );
+        assert_eq!(pull_max_force(&f), 1.1);
+        // A record of one sample keeps it.
+        assert_eq!(pull_max_force(&[0.3]), 0.3);
+        assert!(PeakRule::default().find_in_pull(&[]).is_empty());
     }
 
     #[test]

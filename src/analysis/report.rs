@@ -201,7 +201,7 @@ fn pull_rows(chain: &Path, o: &AnalysisOptions, c: &mut Collected) -> anyhow::Re
                     color: theta_color(&theta),
                     ..Curve::default()
                 });
-            for pk in rule.find(force) {
+            for pk in rule.find_in_pull(force) {
                 writeln!(
                     c.strengths,
                     "{theta},{n},{seed},{},{:.6},{:.6e},{:.6e}",

@@ -315,7 +315,7 @@ fn pull_data(path: &Path, chain: &Path, o: &AnalysisOptions) -> anyhow::Result<P
     })?;
     let force = g.column("force").unwrap_or(&[]).to_vec();
     let ratio = g.column("extension_ratio").unwrap_or(&[]).to_vec();
-    let peaks = peak_rule(&s, o).find(&force);
+    let peaks = peak_rule(&s, o).find_in_pull(&force);
     let strengths = peaks.iter().map(|p| p.force).collect();
     let strength_at = peaks
         .iter()
@@ -347,7 +347,7 @@ fn pull_data(path: &Path, chain: &Path, o: &AnalysisOptions) -> anyhow::Result<P
     }
     snapshots.sort_by(|a, b| a.0.total_cmp(&b.0));
     neck.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let max_force = force.iter().copied().fold(0.0, f64::max);
+    let max_force = super::peaks::pull_max_force(&force);
     let (ratio, force) = thinned(ratio, force, CURVE_POINTS);
     Ok(PullData {
         theta: s.meta.theta_deg,

@@ -10,6 +10,7 @@
 //! the job's under the pipeline as it is now, or that an older analysis wrote, is dropped.
 
 use super::reproduction::{ChainData, Measured, RunData, measure_chain};
+use super::reproduction_digest_upgrade::{PEAKS_OVER_WHOLE_RECORD, upgrade_from_v1};
 use crate::pipeline::job::Chain;
 use crate::pipeline::spec::PipelineSpec;
 use serde::{Deserialize, Serialize};
@@ -17,8 +18,9 @@ use std::path::{Path, PathBuf};
 
 /// Version of what a digest holds: bump it when the measurement of
 /// [`super::reproduction::measure_chain`] changes, so that digests of the old one are not mixed
-/// with new measurements.
-pub const DIGEST_VERSION: u32 = 1;
+/// with new measurements (or bring them up to it, `super::reproduction_digest_upgrade`).
+/// Version 2: a pull's peaks and largest force from its second sample on.
+pub const DIGEST_VERSION: u32 = 2;
 
 /// One run of the reproduction: its pipeline and the folder its states are in.
 #[derive(Debug, Clone)]
@@ -82,19 +84,24 @@ pub fn digest_path(digests: &Path, pipeline: &str, name: &str) -> PathBuf {
     digests.join(pipeline).join(format!("{name}.json"))
 }
 
-fn load(path: &Path, stale: &mut Vec<String>) -> anyhow::Result<Option<ChainData>> {
+/// The digest of `chain` at `path`, brought up to [`DIGEST_VERSION`] where it is older.
+fn load(path: &Path, chain: &Chain, stale: &mut Vec<String>) -> anyhow::Result<Option<ChainData>> {
     let text = match std::fs::read_to_string(path) {
         Ok(t) => t,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
         Err(e) => anyhow::bail!("{}: {e}", path.display()),
     };
-    let d: Digest = serde_json::from_str(&text).map_err(|e| {
+    let mut d: Digest = serde_json::from_str(&text).map_err(|e| {
         anyhow::anyhow!(
             "{}: not a reproduction digest ({e}); restore it with `git checkout -- {}`, or delete it to drop what it kept",
             path.display(),
             path.display()
         )
     })?;
+    if d.version == PEAKS_OVER_WHOLE_RECORD {
+        upgrade_from_v1(&mut d.data, chain, stale);
+        d.version = DIGEST_VERSION;
+    }
     if d.version != DIGEST_VERSION {
         stale.push(format!(
             "{} (digest version {}, this analysis writes {DIGEST_VERSION})",
@@ -284,7 +291,7 @@ pub fn gather(src: &Source, digests: &Path) -> anyhow::Result<Gathered> {
             ChainData::default()
         };
         let path = digest_path(digests, &src.spec.name, &chain.name());
-        let digest = load(&path, &mut stale)?.unwrap_or_default();
+        let digest = load(&path, chain, &mut stale)?.unwrap_or_default();
         let merged = merge(chain, states, digest, &mut tally, &mut stale);
         let any = merged.bed.is_some()
             || merged.vibration.is_some()
@@ -317,7 +324,7 @@ pub fn measured_jobs(
     let mut stale = Vec::new();
     for c in Chain::expand(spec, out) {
         let name = c.name();
-        let Some(d) = load(&digest_path(digests, &spec.name, &name), &mut stale)? else {
+        let Some(d) = load(&digest_path(digests, &spec.name, &name), &c, &mut stale)? else {
             continue;
         };
         let mut add = |ok: bool, hash: &str, want: &str, stage: String| {
@@ -355,11 +362,12 @@ pub fn measured_jobs(
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::super::reproduction::{BedData, PullData, RestData, VibrationData};
     use super::*;
 
-    fn chain() -> Chain {
+    /// The first chain of the embedded quick pipeline (run folder nowhere).
+    pub(in crate::analysis) fn chain() -> Chain {
         let mut spec = PipelineSpec::parse(include_str!("../../pipelines/quick.toml")).unwrap();
         spec.normalise().unwrap();
         Chain::expand(&spec, Path::new("/nonexistent"))
@@ -466,17 +474,17 @@ mod tests {
         };
         save(&path, &c, &data).unwrap();
         let mut stale = Vec::new();
-        let back = load(&path, &mut stale).unwrap().unwrap();
+        let back = load(&path, &c, &mut stale).unwrap().unwrap();
         assert_eq!(back.pulls[0].data.max_force, 2.5);
         assert!(back.pulls[0].data.strengths[1].is_nan());
         assert!(stale.is_empty());
         std::fs::write(&path, "{").unwrap();
-        let e = load(&path, &mut stale).unwrap_err().to_string();
+        let e = load(&path, &c, &mut stale).unwrap_err().to_string();
         assert!(e.contains("git checkout"), "{e}");
         let text = serde_json::json!({"version": DIGEST_VERSION + 1, "config": {}, "data": {
             "chain": "x", "bed": null, "vibration": null, "pulls": [], "unconfined": null}});
         std::fs::write(&path, text.to_string()).unwrap();
-        assert!(load(&path, &mut stale).unwrap().is_none());
+        assert!(load(&path, &c, &mut stale).unwrap().is_none());
         assert_eq!(stale.len(), 1, "{stale:?}");
         std::fs::remove_dir_all(&dir).unwrap();
     }

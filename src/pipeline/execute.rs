@@ -419,7 +419,7 @@ pub fn pull(
     let m = meta(chain, "pull", n, ratio, hash);
     write_state(&chain.pull_file(n), &world, &m, &[series]).map_err(ckerr)?;
     remove_checkpoints(&ck);
-    let fmax = rec.force.iter().cloned().fold(0.0, f64::max);
+    let fmax = crate::analysis::peaks::pull_max_force(&rec.force);
     say(
         progress,
         chain,

@@ -489,7 +489,7 @@ impl Stage for Pull {
             r.separation * 1e3,
             r.speed,
             r.extension_ratio.last().copied().unwrap_or(0.0),
-            r.force.iter().copied().fold(0.0, f64::max)
+            crate::analysis::peaks::pull_max_force(&r.force)
         )
     }
 
