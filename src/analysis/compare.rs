@@ -205,6 +205,9 @@ impl PairedRow {
     /// The difference against the seed noise of a grid with this many seeds: the reference's
     /// 95 % half-width over them (the paper's grid has 3 seeds, as the paired studies do).
     pub fn against_noise(&self) -> Noise {
+        if self.pairs < 2 {
+            return Noise::OneSeed;
+        }
         let (d, h) = self.paired;
         let noise = self.reference.1;
         if d.abs() + h < noise {
@@ -226,6 +229,8 @@ pub enum Noise {
     Above,
     /// The interval straddles the noise: more seeds would tell.
     Undecided,
+    /// A single pair: a difference, with neither interval nor noise to judge it by.
+    OneSeed,
 }
 
 impl Noise {
@@ -235,11 +240,13 @@ impl Noise {
             Noise::Below => "below",
             Noise::Above => "**above**",
             Noise::Undecided => "undecided",
+            Noise::OneSeed => "— (1 seed)",
         }
     }
 }
 
-/// Paired rows for every (θ, N, observable) both runs measured for at least two seeds.
+/// Paired rows for every (θ, N, observable) both runs measured for at least one seed (a single
+/// pair has its difference and infinite half-widths: no interval).
 pub fn paired_rows(reference: &Measured, other: &Measured) -> Vec<PairedRow> {
     let mut configs: Vec<(String, u64)> =
         reference.keys().map(|(t, _, n)| (t.clone(), *n)).collect();
@@ -269,7 +276,7 @@ pub fn paired_rows(reference: &Measured, other: &Measured) -> Vec<PairedRow> {
                     b.push(*y);
                 }
             }
-            if a.len() < 2 {
+            if a.is_empty() {
                 continue;
             }
             rows.push(PairedRow {
@@ -309,27 +316,38 @@ pub fn paired_markdown(rows: &[PairedRow], reference: &str, other: &str) -> Stri
             "### {title}\n\n| θ (°) | N | seeds | {reference} | {other} | {other} − {reference}, paired | relative | Welch | against the seed noise |\n|---|---|---|---|---|---|---|---|---|\n"
         );
         for r in mine {
-            let pm = |(m, h): (f64, f64)| format!("{m:.4} ± {h:.4}");
+            let pm = |(m, h): (f64, f64)| {
+                if h.is_finite() {
+                    format!("{m:.4} ± {h:.4}")
+                } else {
+                    format!("{m:.4}")
+                }
+            };
             let rel = if r.reference.0 != 0.0 {
                 format!("{:+.1} %", 100.0 * r.paired.0 / r.reference.0.abs())
             } else {
                 "—".into()
             };
-            let paired = if r.resolved() {
+            let paired = if !r.paired.1.is_finite() {
+                format!("{:+.4}", r.paired.0)
+            } else if r.resolved() {
                 format!("**{:+.4} ± {:.4}**", r.paired.0, r.paired.1)
             } else {
                 format!("{:+.4} ± {:.4}", r.paired.0, r.paired.1)
             };
+            let welch = if r.welch.1.is_finite() {
+                format!("{:+.4} ± {:.4}", r.welch.0, r.welch.1)
+            } else {
+                "—".to_string()
+            };
             let _ = writeln!(
                 s,
-                "| {} | {} | {} | {} | {} | {paired} | {rel} | {:+.4} ± {:.4} | {} |",
+                "| {} | {} | {} | {} | {} | {paired} | {rel} | {welch} | {} |",
                 r.theta,
                 r.cycles,
                 r.pairs,
                 pm(r.reference),
                 pm(r.other),
-                r.welch.0,
-                r.welch.1,
                 r.against_noise().text()
             );
         }
@@ -361,7 +379,7 @@ pub fn compare_runs(
     let rows = paired_rows(&ma, &mb);
     anyhow::ensure!(
         !rows.is_empty(),
-        "{} and {}: no (θ, N) with at least two seeds stored in both",
+        "{} and {}: no (θ, seed, N) stored in both",
         a_dir.display(),
         b_dir.display()
     );
@@ -409,7 +427,7 @@ mod tests {
     fn pairs_by_seed_and_skips_what_one_run_lacks() {
         // Seeds spread widely but the other run is 0.1 higher on each: the paired interval is
         // zero wide and resolved, the Welch one is not. Seed 4 exists in the reference only
-        // and N = 10 has a single pair: neither enters.
+        // and does not enter; N = 10 has a single pair: its row has no interval.
         let a = run(&[
             (1, 0, 1.0),
             (2, 0, 2.0),
@@ -419,7 +437,7 @@ mod tests {
         ]);
         let b = run(&[(1, 0, 1.1), (2, 0, 2.1), (3, 0, 3.1), (1, 10, 5.0)]);
         let rows = paired_rows(&a, &b);
-        assert_eq!(rows.len(), 1);
+        assert_eq!(rows.len(), 2);
         let r = &rows[0];
         assert_eq!((r.theta.as_str(), r.cycles, r.pairs), ("90", 0, 3));
         assert_eq!((r.stage, r.observable), (BED_STAGES[1], "mean_T_half_u"));
@@ -442,6 +460,14 @@ mod tests {
         assert_eq!(with((1.0, 1.0)).against_noise(), Noise::Below);
         assert_eq!(with((-4.0, 1.0)).against_noise(), Noise::Above);
         assert_eq!(with((2.0, 1.0)).against_noise(), Noise::Undecided);
+        let one = &rows[1];
+        assert_eq!((one.cycles, one.pairs, one.paired.0), (10, 1, 0.0));
+        assert!(!one.resolved());
+        assert_eq!(one.against_noise(), Noise::OneSeed);
+        assert!(
+            md.contains("| 90 | 10 | 1 | 5.0000 | 5.0000 | +0.0000 | +0.0 % | — | — (1 seed) |"),
+            "{md}"
+        );
         let csv = csv_rows("rigid", &b);
         assert_eq!(csv.lines().count(), 4);
         assert!(
