@@ -134,7 +134,7 @@ impl PeakRule {
 
 /// Samples at the start of a pull's force record that are instants, not interval means
 /// ([`crate::stage::PullRecord::force`]): one rattle of a contact there was once a pull's
-/// largest force and first strength value, and raised its floor sevenfold.
+/// largest force (7× the rest of the curve) and first strength value, and doubled its floor.
 pub const PULL_INSTANT_SAMPLES: usize = 1;
 
 /// The samples of a pull's force record that are interval means (all of them when the record

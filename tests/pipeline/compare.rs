@@ -3,7 +3,7 @@
 
 use crate::common::{input, run_states, tangle, temp_dir};
 use std::path::Path;
-use tangle::analysis::compare::{BED_STAGES, PULL_STAGE, measure_run, paired_rows};
+use tangle::analysis::compare::{BED_STAGES, PULL_STAGE, PairedRow, measure_run, paired_rows};
 use tangle::analysis::report::AnalysisOptions;
 
 fn ok(o: &std::process::Output) -> String {
@@ -100,10 +100,12 @@ fn two_runs_of_one_grid_compare_paired_by_seed() {
                 let pull = dir.join(format!("theta090.0_seed{seed}/pull_N{n:06}.h5"));
                 let s = tangle::checkpoint::read_state(&pull).unwrap();
                 let force = s.series.iter().find(|g| g.group == "pull").unwrap();
+                // From the second sample on: the first is an instant, not an interval mean.
                 let max = force
                     .column("force")
                     .unwrap()
                     .iter()
+                    .skip(1)
                     .copied()
                     .fold(0.0, f64::max);
                 let mine = value(run, seed, n, PULL_STAGE, "max_force_mN");
@@ -133,15 +135,24 @@ fn two_runs_of_one_grid_compare_paired_by_seed() {
         assert!((at_rest - mean).abs() < 1e-3, "{row}: {mean}");
     }
 
-    // A run against itself differs by nothing, pair by pair; against the other model every
-    // (θ, N) has its two pairs.
+    // A run against itself differs by nothing, pair by pair (a single pair, where one seed's
+    // pull found no strength value and ⟨ln F_s⟩ is NaN, has no interval); against the other
+    // model every (θ, N) has its two pairs but there.
     let o = AnalysisOptions::default();
     let a = measure_run(&flexible, &o).unwrap();
     let itself = paired_rows(&a, &a);
     assert!(!itself.is_empty());
-    assert!(itself.iter().all(|r| r.paired == (0.0, 0.0)), "{itself:?}");
+    let single = |r: &PairedRow| {
+        r.pairs == 1 && r.observable == "mean_ln_strength" && r.paired.1.is_infinite()
+    };
+    assert!(
+        itself
+            .iter()
+            .all(|r| r.paired.0 == 0.0 && (r.paired.1 == 0.0 || single(r))),
+        "{itself:?}"
+    );
     let rows = paired_rows(&a, &measure_run(&rigid, &o).unwrap());
-    assert!(rows.iter().all(|r| r.pairs == 2));
+    assert!(rows.iter().all(|r| r.pairs == 2 || single(r)), "{rows:?}");
     for stage in [BED_STAGES[0], BED_STAGES[1], PULL_STAGE] {
         assert!(rows.iter().any(|r| r.stage == stage), "{stage}: {rows:?}");
     }
