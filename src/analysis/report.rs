@@ -63,9 +63,14 @@ fn track_of(s: &StateFile, group: &str, progress: &str) -> Option<EntanglementTr
 
 /// The strength rule of `o` for a pull stored in `s` (its floor in that state's staple weights).
 pub(super) fn peak_rule(s: &StateFile, o: &AnalysisOptions) -> PeakRule {
+    peak_rule_for_weight(o, s.world.staple_weight())
+}
+
+/// The strength rule of `o` for staples of weight `staple_weight`, N.
+pub(super) fn peak_rule_for_weight(o: &AnalysisOptions, staple_weight: f64) -> PeakRule {
     PeakRule {
         drop: o.peak_drop,
-        floor_force: o.floor_weights * s.world.staple_weight(),
+        floor_force: o.floor_weights * staple_weight,
         ..PeakRule::default()
     }
 }

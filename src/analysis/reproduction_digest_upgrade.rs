@@ -11,6 +11,7 @@
 
 use super::options::AnalysisOptions;
 use super::peaks::{PeakRule, pull_max_force};
+use super::report::peak_rule_for_weight;
 use super::reproduction::{ChainData, PullData};
 use crate::pipeline::job::Chain;
 
@@ -39,12 +40,7 @@ fn rederive(p: &mut PullData, rule: &PeakRule) {
 /// Brings the pulls of a version-1 digest of `chain` up to the current version; those it
 /// cannot (thinned curves) are dropped and named in `stale`. Every other item is unchanged.
 pub fn upgrade_from_v1(data: &mut ChainData, chain: &Chain, stale: &mut Vec<String>) {
-    let o = AnalysisOptions::default();
-    let rule = PeakRule {
-        drop: o.peak_drop,
-        floor_force: o.floor_weights * staple_weight(chain),
-        ..PeakRule::default()
-    };
+    let rule = peak_rule_for_weight(&AnalysisOptions::default(), staple_weight(chain));
     let name = chain.name();
     data.pulls.retain_mut(|m| {
         let whole = curve_is_whole(&m.data, chain.pull.sample_every);
